@@ -1,0 +1,53 @@
+"""feeddrive: identification of discrete-time models for machine-tool feed drives.
+
+Data flows one way: simulate -> record -> identify -> test order -> validate ->
+design -> report.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+from feeddrive.exceptions import (
+    ConvergenceWarning,
+    DataError,
+    ExcitationError,
+    FeedDriveError,
+    NotFittedError,
+    ParameterError,
+)
+from feeddrive.data import IOData
+from feeddrive.ident import (
+    ARX,
+    OrderScan,
+    PulseTransferFunction,
+    RecommendationRule,
+    RecursiveLeastSquares,
+    arx,
+    estimate_delay,
+    order_scan,
+)
+
+try:
+    __version__ = version("feeddrive")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0"
+
+__all__ = [
+    "__version__",
+    "FeedDriveError",
+    "ParameterError",
+    "DataError",
+    "ExcitationError",
+    "NotFittedError",
+    "ConvergenceWarning",
+    "IOData",
+    "PulseTransferFunction",
+    "ARX",
+    "arx",
+    "RecursiveLeastSquares",
+    "estimate_delay",
+    "order_scan",
+    "OrderScan",
+    "RecommendationRule",
+]

@@ -1,0 +1,5 @@
+"""``python -m feeddrive`` runs the command-line interface."""
+
+from feeddrive.cli import main
+
+main()

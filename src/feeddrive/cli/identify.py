@@ -1,0 +1,125 @@
+"""``feeddrive identify``: scan model orders on a recorded test and recommend one."""
+
+from __future__ import annotations
+
+import json
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Literal
+
+import pandas as pd
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from feeddrive.data import IOData
+from feeddrive.exceptions import DataError
+from feeddrive.ident import OrderScan, order_scan
+from feeddrive.ident.summary import scan_cells
+
+from ._app import app
+
+
+class Initial(StrEnum):
+    skip = "skip"
+    zero = "zero"
+
+
+def read_frame(path: Path) -> pd.DataFrame:
+    """Read a CSV or Parquet table (by suffix) into a DataFrame."""
+    suffix = path.suffix.lower()
+    if suffix not in (".csv", ".parquet", ".pq"):
+        raise DataError(f"{path}: unknown suffix {suffix!r}, give a .csv or .parquet file")
+    if not path.is_file():
+        raise DataError(f"{path}: no such file")
+    try:
+        return pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path)
+    except (ValueError, OSError, pd.errors.ParserError) as exc:
+        raise DataError(f"{path}: cannot read it: {exc}") from None
+
+
+def parse_orders(text: str) -> range:
+    """``"2-6"`` -> range(2, 7); ``"3"`` -> range(3, 4)."""
+    lo, sep, hi = text.partition("-")
+    try:
+        first, last = int(lo), int(hi if sep else lo)
+    except ValueError:
+        raise typer.BadParameter(f"{text!r}: give an order m or a range lo-hi, e.g. 2-6") from None
+    if not 1 <= first <= last:
+        raise typer.BadParameter(f"{text!r}: need 1 <= lo <= hi")
+    return range(first, last + 1)
+
+
+def parse_delay(text: str) -> int | Literal["auto"]:
+    """An integer number of samples >= 0, or ``"auto"``."""
+    if text == "auto":
+        return "auto"
+    if not text.isdigit():
+        raise typer.BadParameter(f"{text!r}: give the delay in samples (an integer >= 0) or 'auto'")
+    return int(text)
+
+
+def scan_table(scan: OrderScan) -> Table:
+    """The order tests as a rich table, laid out like the paper's Table 1."""
+    header, rows = scan_cells(scan)
+    names = f"{scan.data.input_name} -> {scan.data.output_name}"
+    title = f"Order tests, {names}, delay {scan.delay}, initial={scan.initial!r}"
+    table = Table(title=escape(title))
+    table.add_column(header[0], style="bold")
+    for h in header[1:]:
+        table.add_column(h, justify="right")
+    for label, cells in rows:
+        table.add_row(escape(label), *map(escape, cells))
+    return table
+
+
+def verdict_table(scan: OrderScan) -> Table:
+    """Each test's verdict and reason."""
+    table = Table(
+        title=escape(f"Recommended order: {scan.recommended_order} ({scan.recommendation.reason})")
+    )
+    for name in ("test", "order", "reason"):
+        table.add_column(name)
+    for name, v in scan.verdicts.items():
+        table.add_row(name, "-" if v.order is None else str(v.order), escape(v.reason))
+    return table
+
+
+@app.command()
+def identify(
+    file: Annotated[Path, typer.Argument(help="CSV or Parquet file, one row per sample.")],
+    input: Annotated[str, typer.Option("--input", help="Input column.")],
+    output: Annotated[str, typer.Option("--output", help="Output column.")],
+    dt: Annotated[
+        float | None, typer.Option("--dt", help="Sampling interval [s] (default: the 't' column).")
+    ] = None,
+    orders: Annotated[
+        str, typer.Option("--orders", help="Orders to scan: 'lo-hi' or one.")
+    ] = "1-10",
+    delay: Annotated[
+        str, typer.Option("--delay", help="Input delay d [samples] (b_0..b_{d-1} zero) or 'auto'.")
+    ] = "1",
+    initial: Annotated[
+        Initial, typer.Option("--initial", help="Start of the sum: skip, or zero (at rest).")
+    ] = Initial.skip,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Also write the scan as JSON here ('-': stdout).")
+    ] = None,
+) -> None:
+    """Fit pulse transfer functions of several orders, run the order tests, recommend an order."""
+    scan_orders, scan_delay = parse_orders(orders), parse_delay(delay)
+    data = IOData.from_frame(read_frame(file), input=input, output=output, dt=dt)
+    err = Console(stderr=True)
+    err.print(f"identify: {len(data)} samples, dt = {data.dt:g} s, orders {orders}, delay {delay}")
+    scan = order_scan(data, orders=scan_orders, delay=scan_delay, initial=initial.value)
+    text = json.dumps(scan.to_dict(), indent=2, allow_nan=False)
+    if json_out is not None and str(json_out) == "-":
+        typer.echo(text)
+        return
+    out = Console(width=max(100, 20 * (len(scan.orders) + 2)))
+    out.print(scan_table(scan))
+    out.print(verdict_table(scan))
+    if json_out is not None:
+        json_out.write_text(text + "\n")
+        err.print(f"wrote {json_out}")

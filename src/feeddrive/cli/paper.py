@@ -1,0 +1,45 @@
+"""``feeddrive paper tables``: the paper's Tables 1 and 2 rerun on the simulated drive."""
+
+from __future__ import annotations
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from feeddrive.paper import EXPERIMENTS, comparison, printed_recommendation
+
+from ._app import app
+
+paper_app = typer.Typer(help="Reproduce the paper's results.", no_args_is_help=True)
+app.add_typer(paper_app, name="paper")
+
+
+@paper_app.command("tables")
+def tables() -> None:
+    """Identify both experiments on the paper preset and print each table beside the paper's."""
+    out = Console(width=220)
+    for number, exp in enumerate(EXPERIMENTS, start=1):
+        scan = exp.scan()
+        header, rows = comparison(exp, scan)
+        table = Table(
+            title=escape(f"Table {number}: {exp.title}, delay {exp.delay}, initial='zero'")
+        )
+        table.add_column(header[0], style="bold")
+        for h in header[1:]:
+            table.add_column(h, justify="right", style="cyan" if h.endswith("sim") else None)
+        for label, cells in rows:
+            table.add_row(escape(label), *map(escape, cells))
+        out.print(table)
+        _, printed = printed_recommendation(exp)
+        chosen = scan.recommendation
+        out.print(escape(f"recommended order: simulation {chosen.order} ({chosen.reason})"))
+        out.print(
+            escape(
+                f"                   paper's figures {printed.order} ({printed.reason}); "
+                f"the paper chose {exp.chosen_order}"
+            )
+        )
+        for name, v in scan.verdicts.items():
+            out.print(escape(f"  {name:<18} {'-' if v.order is None else v.order:>2}  {v.reason}"))
+        out.print()

@@ -1,0 +1,66 @@
+"""``feeddrive report``: the HTML page of a saved ``feeddrive identify --json`` result."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from feeddrive.data import IOData
+from feeddrive.exceptions import DataError
+from feeddrive.report import write_page
+from feeddrive.report.result import IdentificationResult, load_result, result_report
+
+from ._app import app
+from .identify import read_frame
+
+
+def output_folder(path: Path) -> Path:
+    """Create the folder ``path`` (and its parents) for a command's files; return it.
+
+    Raises
+    ------
+    DataError
+        If ``path`` exists and is not a folder.
+    """
+    if path.exists() and not path.is_dir():
+        raise DataError(f"--out {path} is a file, must be a folder")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def read_data(result: IdentificationResult) -> IOData | None:
+    """The record a result names, or None (with a note on stderr) when it has none or it is gone."""
+    path = result.data_file()
+    if path is None or not path.is_file():
+        why = "names no data file" if path is None else f"names {path}, which does not exist"
+        typer.echo(f"feeddrive: note: {result.path.name} {why}; page without validation", err=True)
+        return None
+    u_col, y_col = result.data_columns()
+    u_unit, y_unit = result.units
+    return IOData.from_frame(
+        read_frame(path),
+        input=u_col,
+        output=y_col,
+        dt=float(result.raw["dt"]),
+        units={u_col: u_unit, y_col: y_unit},
+    )
+
+
+@app.command()
+def report(
+    result: Annotated[Path, typer.Argument(help="Result JSON of 'feeddrive identify --json'.")],
+    out: Annotated[Path, typer.Option("--out", help="Folder for report.html.")] = Path("report"),
+) -> None:
+    """Render DIR/report.html (self-contained) from an identification result."""
+    out = output_folder(out)
+    loaded = load_result(result)
+    sections, _ = result_report(loaded, read_data(loaded))
+    page = write_page(
+        out / "report.html",
+        f"feeddrive identification report: {result.name}",
+        sections,
+        subtitle=f"from {result}",
+    )
+    typer.echo(f"wrote {page}", err=True)

@@ -1,0 +1,262 @@
+"""IOData: one sampled input/output record, the currency of identification.
+
+A record is immutable and checks itself when it is built: finite samples,
+matching lengths, at least one sample, a positive sampling interval. Whether
+the input excites the system enough is a property of the fit (its order and
+its start convention), so the estimators check that, not the record.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from feeddrive.exceptions import DataError
+
+__all__ = ["IOData"]
+
+#: Default relative tolerance on the spacing of time stamps, see :meth:`IOData.from_frame`.
+TIME_RTOL = 1e-6
+
+
+def _as_samples(name: str, values: Any, ndim: tuple[int, ...]) -> np.ndarray:
+    """Return ``values`` as a read-only float array, or raise DataError naming ``name``."""
+    try:
+        arr = np.array(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise DataError(f"{name} must be numeric samples: {exc}") from None
+    if arr.ndim not in ndim:
+        raise DataError(
+            f"{name} must be {' or '.join(f'{d}-D' for d in ndim)}, got shape {arr.shape}"
+        )
+    if arr.shape[0] == 0:
+        raise DataError(f"{name} is empty: a record needs at least one sample")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        row = int(np.argwhere(bad)[0][0])
+        raise DataError(f"{name} has a non-finite sample ({arr[bad][0]}) at row {row}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class IOData:
+    """A uniformly sampled input/output record.
+
+    Parameters
+    ----------
+    u : array_like, shape (n,) or (n, n_inputs)
+        Input samples (in ``input_unit``). Two-dimensional for several inputs;
+        the estimators of :mod:`feeddrive.ident` take one input.
+    y : array_like, shape (n,)
+        Output samples (in ``output_unit``).
+    dt : float
+        Sampling interval [s], > 0. Keyword-only.
+    input_name, output_name : str
+        Signal names, e.g. ``"vrv"`` and ``"v_p"``.
+    input_unit, output_unit : str
+        Units of the samples as given, e.g. ``"V"`` and ``"m/s"``.
+    t0 : float
+        Time of the first sample [s].
+
+    Raises
+    ------
+    DataError
+        If a sample is NaN or infinite, the lengths differ, the record is empty
+        or ``dt`` is not a positive finite number.
+    """
+
+    u: np.ndarray
+    y: np.ndarray
+    dt: float = field(kw_only=True)
+    input_name: str = field(default="u", kw_only=True)
+    output_name: str = field(default="y", kw_only=True)
+    input_unit: str = field(default="", kw_only=True)
+    output_unit: str = field(default="", kw_only=True)
+    t0: float = field(default=0.0, kw_only=True)
+
+    def __post_init__(self) -> None:
+        u = _as_samples("u", self.u, (1, 2))
+        y = _as_samples("y", self.y, (1,))
+        if u.shape[0] != y.shape[0]:
+            raise DataError(
+                f"u has {u.shape[0]} samples and y has {y.shape[0]}: lengths must match"
+            )
+        try:
+            dt = float(self.dt)
+        except (TypeError, ValueError):
+            dt = float("nan")
+        if not (np.isfinite(dt) and dt > 0):
+            raise DataError(f"dt == {self.dt!r}, must be a positive sampling interval [s]")
+        if not np.isfinite(self.t0):
+            raise DataError(f"t0 == {self.t0!r}, must be finite [s]")
+        object.__setattr__(self, "u", u)
+        object.__setattr__(self, "y", y)
+        object.__setattr__(self, "dt", dt)
+        object.__setattr__(self, "t0", float(self.t0))
+
+    # ------------------------------------------------------------------ views
+    def __len__(self) -> int:
+        return int(self.y.shape[0])
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of input channels."""
+        return 1 if self.u.ndim == 1 else int(self.u.shape[1])
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times ``t0 + k dt`` [s], shape (n,)."""
+        return self.t0 + self.dt * np.arange(len(self))
+
+    def __getitem__(self, index: slice) -> IOData:
+        """Return the record restricted to a slice of samples (a positive step decimates)."""
+        if not isinstance(index, slice):
+            raise DataError(f"IOData is indexed by a slice of samples, got {index!r}")
+        start, _, step = index.indices(len(self))
+        if step < 1:
+            raise DataError(f"slice step == {step}, must be >= 1")
+        return replace(
+            self, u=self.u[index], y=self.y[index], dt=self.dt * step, t0=self.t0 + start * self.dt
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"IOData(n={len(self)}, dt={self.dt:g} s, "
+            f"u={self.input_name!r} [{self.input_unit}], "
+            f"y={self.output_name!r} [{self.output_unit}])"
+        )
+
+    def to_frame(self) -> pd.DataFrame:
+        """Return the record as a DataFrame with columns ``t``, the input(s) and the output.
+
+        Several inputs take their names from ``input_name`` split at commas (as
+        :meth:`from_frame` joins them), else ``input_name`` numbered from 0.
+        """
+        cols: dict[str, np.ndarray] = {"t": self.t}
+        if self.u.ndim == 1:
+            cols[self.input_name] = self.u
+        else:
+            names = self.input_name.split(",")
+            if len(names) != self.n_inputs:
+                names = [f"{self.input_name}{j}" for j in range(self.n_inputs)]
+            for j, name in enumerate(names):
+                cols[name] = self.u[:, j]
+        cols[self.output_name] = self.y
+        return pd.DataFrame(cols)
+
+    # ----------------------------------------------------------- constructors
+    @classmethod
+    def from_frame(
+        cls,
+        frame: pd.DataFrame,
+        *,
+        input: str | Sequence[str],
+        output: str,
+        time: str | None = "t",
+        dt: float | None = None,
+        units: Mapping[str, str] | None = None,
+        rtol: float = TIME_RTOL,
+    ) -> IOData:
+        """Build a record from columns of a DataFrame.
+
+        Parameters
+        ----------
+        frame : pandas.DataFrame
+            The samples, one row per sampling instant.
+        input : str or sequence of str
+            Input column (several columns make a multi-input record).
+        output : str
+            Output column.
+        time : str or None
+            Time column [s], used when ``dt`` is not given: it must increase
+            strictly and uniformly; its spacing gives ``dt`` and its first value ``t0``.
+        dt : float, optional
+            Sampling interval [s]; when given, the time column is not read.
+        units : mapping, optional
+            Unit of each column by name.
+        rtol : float
+            Largest relative deviation of a time step from the mean step.
+
+        Raises
+        ------
+        DataError
+            For a missing column, a time column that does not increase uniformly
+            (the message names the first bad row), or unusable samples.
+        """
+        inputs = [input] if isinstance(input, str) else list(input)
+        units = dict(units or {})
+        wanted = inputs + [output] + ([time] if dt is None and time is not None else [])
+        missing = [c for c in wanted if c not in frame.columns]
+        if missing:
+            raise DataError(
+                f"column(s) {', '.join(map(repr, missing))} not in the data; "
+                f"columns are {', '.join(map(repr, map(str, frame.columns)))}"
+            )
+        t0 = 0.0
+        if dt is None:
+            if time is None:
+                raise DataError("give either a time column (time=...) or the sampling interval dt")
+            dt, t0 = _uniform_step(
+                _as_samples(f"time column {time!r}", frame[time], (1,)), time, rtol
+            )
+        u = frame[inputs[0]] if len(inputs) == 1 else frame[inputs]
+        return cls(
+            _as_samples(
+                f"input column {inputs[0]!r}" if len(inputs) == 1 else "input columns", u, (1, 2)
+            ),
+            _as_samples(f"output column {output!r}", frame[output], (1,)),
+            dt=dt,
+            input_name=",".join(inputs),
+            output_name=output,
+            input_unit=",".join(units.get(c, "") for c in inputs),
+            output_unit=units.get(output, ""),
+            t0=t0,
+        )
+
+    @classmethod
+    def from_record(cls, record: Any, *, input: str = "vrv", output: str = "v_p") -> IOData:
+        """Build a record from a simulation record.
+
+        Parameters
+        ----------
+        record : object
+            Anything with ``to_frame()`` (a DataFrame whose column ``t`` holds the
+            time [s]), ``dt`` [s] and ``units`` (column -> unit), such as
+            :class:`feeddrive.sim.SimRecord`.
+        input, output : str
+            The columns to use, e.g. ``"vrv"`` and ``"v_p"``, or ``"fl"`` and ``"x_p"``.
+        """
+        frame = record.to_frame()
+        data = cls.from_frame(frame, input=input, output=output, dt=record.dt, units=record.units)
+        t0 = float(frame["t"].iloc[0]) if "t" in frame.columns else 0.0
+        return replace(data, t0=t0)
+
+
+def _uniform_step(t: np.ndarray, name: str, rtol: float) -> tuple[float, float]:
+    """Return (dt, t0) of strictly, uniformly increasing time stamps ``t`` [s]."""
+    if t.shape[0] < 2:
+        raise DataError(
+            f"time column {name!r} has {t.shape[0]} sample(s); give dt for so short a record"
+        )
+    steps = np.diff(t)
+    nonpos = np.flatnonzero(steps <= 0)
+    if nonpos.size:
+        row = int(nonpos[0]) + 1
+        raise DataError(
+            f"time column {name!r} does not increase at row {row}: "
+            f"t = {float(t[row])!r} after {float(t[row - 1])!r}"
+        )
+    dt = float((t[-1] - t[0]) / (t.shape[0] - 1))
+    off = np.flatnonzero(np.abs(steps - dt) > rtol * dt)
+    if off.size:
+        row = int(off[0]) + 1
+        raise DataError(
+            f"time column {name!r} is not uniform at row {row}: step {float(steps[row - 1])!r} s "
+            f"differs from the mean step {dt!r} s by more than rtol={rtol:g}"
+        )
+    return dt, float(t[0])

@@ -1,0 +1,212 @@
+"""The pulse transfer function of eq. (2) of the paper, with an input delay.
+
+    G(q) = (b_0 + b_1 q^-1 + ... + b_m q^-m) / (1 + a_1 q^-1 + ... + a_m q^-m)
+
+Coefficients are in ascending powers of q^-1 (the :func:`scipy.signal.lfilter`
+convention), so ``lfilter(b, a, u)`` simulates the model. The input delay
+``delay = d`` means b_0 .. b_{d-1} are zero: the input first acts on the output
+d samples later.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import control
+import numpy as np
+import pandas as pd
+from scipy.signal import lfilter
+
+from feeddrive.data import IOData
+from feeddrive.exceptions import DataError, ParameterError
+
+__all__ = ["PulseTransferFunction"]
+
+
+def _coefficients(name: str, values: Any) -> np.ndarray:
+    arr = np.array(values, dtype=float)
+    if arr.ndim != 1 or arr.size == 0 or not np.isfinite(arr).all():
+        raise ParameterError(
+            f"{name} must be a non-empty 1-D array of finite numbers, got {values!r}"
+        )
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class PulseTransferFunction:
+    """A discrete-time SISO model G(q) = B(q^-1)/A(q^-1) with an input delay.
+
+    Parameters
+    ----------
+    a : array_like, shape (m + 1,)
+        Denominator [1, a_1, ..., a_m].
+    b : array_like, shape (m + 1,)
+        Numerator [b_0, ..., b_m] with b_0 .. b_{delay-1} == 0.
+    delay : int
+        Input delay d in samples: b_0 .. b_{d-1} are zero.
+    dt : float
+        Sampling interval [s]. Keyword-only.
+
+    Raises
+    ------
+    ParameterError
+        If ``a[0] != 1``, the lengths differ, a coefficient before the delay is
+        not zero, or ``dt`` is not positive.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    delay: int
+    dt: float = field(kw_only=True)
+
+    def __post_init__(self) -> None:
+        a = _coefficients("a", self.a)
+        b = _coefficients("b", self.b)
+        if a[0] != 1.0:
+            raise ParameterError(f"a[0] == {float(a[0])!r}, must be 1 (monic denominator)")
+        if b.size != a.size:
+            raise ParameterError(f"len(b) == {b.size}, must equal len(a) == {a.size} (order + 1)")
+        if isinstance(self.delay, bool) or not isinstance(self.delay, int | np.integer):
+            raise ParameterError(f"delay == {self.delay!r}, must be an integer number of samples")
+        delay = int(self.delay)
+        if not 0 <= delay <= a.size - 1:
+            raise ParameterError(f"delay == {delay}, must be in 0..order == {a.size - 1}")
+        if np.any(b[:delay] != 0.0):
+            raise ParameterError(
+                f"b[:{delay}] == {b[:delay].tolist()}, must be zero for delay {delay}"
+            )
+        dt = float(self.dt)
+        if not (np.isfinite(dt) and dt > 0):
+            raise ParameterError(f"dt == {self.dt!r}, must be a positive sampling interval [s]")
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "b", b)
+        object.__setattr__(self, "delay", delay)
+        object.__setattr__(self, "dt", dt)
+
+    @property
+    def order(self) -> int:
+        """Model order m (degree of A)."""
+        return int(self.a.size - 1)
+
+    def __repr__(self) -> str:
+        return (
+            f"PulseTransferFunction(order={self.order}, delay={self.delay}, dt={self.dt:g}, "
+            f"a={np.array2string(self.a, precision=6)}, b={np.array2string(self.b, precision=6)})"
+        )
+
+    # ------------------------------------------------------------ responses
+    def simulate(self, u: Any) -> np.ndarray:
+        """Free-run response from rest to the input ``u`` (shape (n,)): ``lfilter(b, a, u)``."""
+        return lfilter(self.b, self.a, np.asarray(u, dtype=float))
+
+    def predict(self, data: IOData) -> np.ndarray:
+        """One-step-ahead prediction from measured input and output.
+
+        yhat(k) = -sum_i a_i y(k-i) + sum_i b_i u(k-i), samples before the
+        record taken as zero. ``data.y - predict(data)`` is the equation error e_e(k).
+        """
+        if data.n_inputs != 1:
+            raise DataError(f"the model has one input, the data has {data.n_inputs}")
+        past = np.concatenate(([0.0], -self.a[1:]))
+        return lfilter(self.b, [1.0], data.u) + lfilter(past, [1.0], data.y)
+
+    def step(self, n: int) -> np.ndarray:
+        """Response to a unit step at k = 0, samples k = 0 .. n-1."""
+        return self.simulate(np.ones(n))
+
+    def impulse(self, n: int) -> np.ndarray:
+        """Response to a unit pulse at k = 0, samples k = 0 .. n-1."""
+        pulse = np.zeros(n)
+        pulse[:1] = 1.0
+        return self.simulate(pulse)
+
+    def freqresp(self, f_hz: Any) -> np.ndarray:
+        """Complex frequency response G(exp(j 2 pi f dt)) at frequencies ``f_hz`` [Hz]."""
+        zinv = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=float) * self.dt)
+        return np.polyval(self.b[::-1], zinv) / np.polyval(self.a[::-1], zinv)
+
+    # ----------------------------------------------------------- structure
+    @cached_property
+    def poles(self) -> np.ndarray:
+        """Roots of z^m A(z^-1), complex, shape (m,)."""
+        return np.roots(self.a).astype(complex)
+
+    @cached_property
+    def zeros(self) -> np.ndarray:
+        """Finite roots of z^m B(z^-1), complex, shape (m - delay,) when b_delay != 0."""
+        return np.roots(self.b).astype(complex)
+
+    @property
+    def dcgain(self) -> float:
+        """Steady-state gain K_g = B(1)/A(1) (inf for a pole at z = 1)."""
+        den = float(self.a.sum())
+        return float(self.b.sum()) / den if den != 0.0 else float(np.copysign(np.inf, self.b.sum()))
+
+    def pole_table(self) -> pd.DataFrame:
+        """The continuous-time meaning of each pole, s = ln(z)/dt.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per pole: ``pole`` (z), ``magnitude`` |z|, ``freq_hz``
+            natural frequency |s|/(2 pi) [Hz], ``damping`` -Re(s)/|s|, and
+            ``time_constant_s`` -1/Re(s) [s] (negative for an unstable pole,
+            inf on the unit circle, 0 at the origin).
+        """
+        z = self.poles
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.log(z) / self.dt
+            wn = np.abs(s)
+            damping = np.where(np.isfinite(wn) & (wn > 0), -s.real / wn, 1.0)
+            tau = np.where(s.real == 0, np.inf, -1.0 / s.real)
+        return pd.DataFrame(
+            {
+                "pole": z,
+                "magnitude": np.abs(z),
+                "freq_hz": wn / (2 * np.pi),
+                "damping": damping,
+                "time_constant_s": tau,
+            }
+        )
+
+    # --------------------------------------------------------- conversions
+    def to_control(self) -> control.TransferFunction:
+        """The model as a python-control ``TransferFunction`` in z with ``dt`` [s]."""
+        return control.tf(self.b, self.a, self.dt)
+
+    @classmethod
+    def from_control(cls, sys: control.TransferFunction) -> PulseTransferFunction:
+        """Build the model from a causal discrete-time SISO python-control system."""
+        tf = control.tf(sys)
+        if tf.ninputs != 1 or tf.noutputs != 1:
+            raise ParameterError(
+                f"system has {tf.ninputs} inputs and {tf.noutputs} outputs, need SISO"
+            )
+        if tf.dt is None or tf.dt is True or not tf.dt:
+            raise ParameterError(
+                f"system dt == {tf.dt!r}, need a discrete-time system with dt in seconds"
+            )
+        num = np.trim_zeros(np.atleast_1d(np.squeeze(tf.num[0][0])), "f")
+        den = np.trim_zeros(np.atleast_1d(np.squeeze(tf.den[0][0])), "f")
+        if num.size > den.size:
+            raise ParameterError(
+                f"numerator degree {num.size - 1} > denominator degree {den.size - 1}"
+            )
+        b = np.concatenate((np.zeros(den.size - num.size), num)) / den[0]
+        return cls(den / den[0], b, den.size - num.size, dt=float(tf.dt))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: ``a``, ``b`` (lists of floats), ``delay``, ``dt`` [s]."""
+        return {"a": self.a.tolist(), "b": self.b.tolist(), "delay": self.delay, "dt": self.dt}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> PulseTransferFunction:
+        """Inverse of :meth:`to_dict`."""
+        try:
+            return cls(d["a"], d["b"], d["delay"], dt=d["dt"])
+        except KeyError as exc:
+            raise ParameterError(f"model dict lacks key {exc.args[0]!r}") from None

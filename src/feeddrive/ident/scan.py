@@ -1,0 +1,318 @@
+"""Order selection: fit every order on the same rows, tabulate the order tests, recommend.
+
+One factorisation of the largest order's regressor serves every order (see
+:mod:`feeddrive.ident.arx`); one free run of all models side by side gives the
+response errors, another their step responses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from types import MappingProxyType
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+
+from feeddrive.data import IOData
+from feeddrive.exceptions import ParameterError
+from feeddrive.ident import criteria
+from feeddrive.ident.arx import Factorization
+from feeddrive.ident.delay import resolve_delay
+from feeddrive.ident.model import PulseTransferFunction
+from feeddrive.ident.recommend import RecommendationRule, Verdict, compute_verdicts, recommend
+from feeddrive.ident.regressor import Initial, Layout, check_initial, n_params
+from feeddrive.ident.summary import html_table, scan_cells, text_table
+
+__all__ = ["OrderScan", "order_scan"]
+
+
+def _check_orders(orders: Iterable[int]) -> tuple[int, ...]:
+    try:
+        out = tuple(orders)
+    except TypeError:
+        raise ParameterError(f"orders == {orders!r}, must be consecutive integers >= 1") from None
+    if not all(isinstance(m, int | np.integer) and not isinstance(m, bool) for m in out):
+        raise ParameterError(f"orders == {orders!r}, must be consecutive integers >= 1")
+    out = tuple(int(m) for m in out)
+    if not out or out[0] < 1 or out != tuple(range(out[0], out[0] + len(out))):
+        raise ParameterError(f"orders == {list(out)}, must be consecutive increasing integers >= 1")
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class OrderScan:
+    """The result of :func:`order_scan`: models of every order, the order tests, the verdicts.
+
+    Immutable; the table, verdicts and recommendation are computed on first
+    use. Use :meth:`with_rule` or :meth:`with_order` to get a scan with another
+    recommendation.
+
+    Attributes
+    ----------
+    data : IOData
+        The record.
+    orders : tuple of int
+        The orders scanned (consecutive).
+    delay : int
+        Input delay d of every model (b_0 .. b_{d-1} zero).
+    delay_estimated : bool
+        Whether ``delay`` was estimated from the data.
+    initial : {"skip", "zero"}
+        Start of the sum (the same rows for every order).
+    models : Mapping[int, PulseTransferFunction]
+        The identified model of each order.
+    n_rows : int
+        Instants in the sum.
+    output_power : float
+        Mean squared output over those instants [output unit^2].
+    rule : RecommendationRule
+        Thresholds and voters of the recommendation.
+    """
+
+    data: IOData
+    orders: tuple[int, ...]
+    delay: int
+    delay_estimated: bool
+    initial: Initial
+    models: Mapping[int, PulseTransferFunction]
+    n_rows: int
+    output_power: float
+    _stats: pd.DataFrame = field(repr=False)
+    rule: RecommendationRule = field(default_factory=RecommendationRule)
+    _override: Verdict | None = field(default=None, repr=False)
+
+    @cached_property
+    def table(self) -> pd.DataFrame:
+        """The order tests, one row per order (index ``order``).
+
+        Columns: ``n_params``, ``rank``; ``equation_error`` and
+        ``response_error`` (mean squared per instant [output unit^2]);
+        ``condition_number``, ``determinant`` and ``determinant_ratio``
+        (DV(m) = DE(m+1)/DE(m)) of M = A^T A in the data's units;
+        ``pole_zero_distance``; ``a_tilde`` [samples]; ``step_change`` (largest
+        change of the step response from the previous order, relative to its
+        peak); ``f_pvalue`` (F-test of the previous order against this one);
+        ``aic``, ``fpe``, ``bic``.
+        """
+        s = {k: self._stats[k].to_numpy() for k in self._stats.columns}
+        n = self.n_rows
+        v = s["rss"] / n
+        logdet = s["log_det"]
+        with np.errstate(invalid="ignore", over="ignore"):
+            dv = np.append(np.exp(np.diff(logdet)), np.nan)
+            det = np.exp(logdet)
+        f_p = [math.nan] + [
+            criteria.f_pvalue(
+                s["rss"][i - 1], s["rss"][i], s["n_params"][i - 1], s["n_params"][i], n
+            )
+            for i in range(1, v.size)
+        ]
+        models = [self.models[m] for m in self.orders]
+        out = pd.DataFrame(
+            {
+                "n_params": s["n_params"],
+                "rank": s["rank"],
+                "equation_error": v,
+                "response_error": s["response_sse"] / n,
+                "condition_number": s["cond"],
+                "determinant": det,
+                "determinant_ratio": dv,
+                "pole_zero_distance": [
+                    criteria.pole_zero_distance(g.poles, g.zeros) for g in models
+                ],
+                "a_tilde": [criteria.a_tilde(g.a, g.b) for g in models],
+                "step_change": s["step_change"],
+                "f_pvalue": f_p,
+                "aic": [criteria.aic(x, n, p) for x, p in zip(v, s["n_params"], strict=True)],
+                "fpe": [criteria.fpe(x, n, p) for x, p in zip(v, s["n_params"], strict=True)],
+                "bic": [criteria.bic(x, n, p) for x, p in zip(v, s["n_params"], strict=True)],
+            },
+            index=pd.Index(self.orders, name="order"),
+        )
+        return out
+
+    @cached_property
+    def verdicts(self) -> dict[str, Verdict]:
+        """Each order test's verdict (order or None) and its one-line reason."""
+        return compute_verdicts(self.table, self.rule, self.output_power)
+
+    @cached_property
+    def recommendation(self) -> Verdict:
+        """The recommended order and the reason (the vote, or the user's choice)."""
+        return self._override or recommend(self.verdicts, self.rule, self.orders[0])
+
+    @property
+    def recommended_order(self) -> int:
+        """The recommended model order."""
+        order = self.recommendation.order
+        assert order is not None
+        return order
+
+    @property
+    def recommended(self) -> PulseTransferFunction:
+        """The model of the recommended order."""
+        return self.models[self.recommended_order]
+
+    def with_rule(self, rule: RecommendationRule) -> OrderScan:
+        """The same scan with another recommendation rule (no refit)."""
+        return replace(self, rule=rule, _override=None)
+
+    def with_order(self, order: int, reason: str = "chosen by the user") -> OrderScan:
+        """The same scan with ``order`` recommended, overriding the vote."""
+        if order not in self.models:
+            raise ParameterError(
+                f"order == {order!r}, must be one of the orders scanned {list(self.orders)}"
+            )
+        return replace(self, _override=Verdict(int(order), reason))
+
+    # ----------------------------------------------------------- reporting
+    def summary(self) -> str:
+        """The order tests laid out like the paper's Table 1, then the verdicts."""
+        header, rows = scan_cells(self)
+        lines = [text_table(header, rows), "", "Verdicts:"]
+        width = max(map(len, self.verdicts))
+        for name, v in self.verdicts.items():
+            lines.append(f"  {name:<{width}}  {'-' if v.order is None else v.order:>3}  {v.reason}")
+        rec = self.recommendation
+        lines.append(f"Recommended order: {rec.order} ({rec.reason})")
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        header, rows = scan_cells(self)
+        verdicts = [
+            (name, "-" if v.order is None else str(v.order), v.reason)
+            for name, v in self.verdicts.items()
+        ]
+        rec = self.recommendation
+        return html_table(header, rows, verdicts, f"Recommended order: {rec.order} ({rec.reason})")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scan as JSON-ready data (the layout of ``feeddrive identify --json``).
+
+        Non-finite numbers become None. Tests without a verdict are listed under
+        ``"abstentions"`` with their reason.
+        """
+        t = self.table
+
+        def num(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        def roots(z: np.ndarray) -> list[list[float]]:
+            return [[float(r.real), float(r.imag)] for r in z]
+
+        orders = [
+            {
+                "order": m,
+                "a": self.models[m].a[1:].tolist(),
+                "b": self.models[m].b.tolist(),
+                "poles": roots(self.models[m].poles),
+                "zeros": roots(self.models[m].zeros),
+                **{k: num(t.at[m, k]) for k in _JSON_STATS},
+            }
+            for m in self.orders
+        ]
+        return {
+            "dt": self.data.dt,
+            "delay": self.delay,
+            "initial": self.initial,
+            "recommended_order": self.recommended_order,
+            "orders": orders,
+            "verdicts": {
+                k: {"order": v.order, "reason": v.reason}
+                for k, v in self.verdicts.items()
+                if v.order is not None
+            },
+            "abstentions": {k: v.reason for k, v in self.verdicts.items() if v.order is None},
+        }
+
+
+_JSON_STATS = (
+    "equation_error",
+    "response_error",
+    "condition_number",
+    "determinant",
+    "determinant_ratio",
+    "a_tilde",
+    "aic",
+    "fpe",
+    "bic",
+)
+
+
+def order_scan(
+    data: IOData,
+    orders: Iterable[int] = range(1, 11),
+    delay: int | Literal["auto"] = 1,
+    initial: Initial = "skip",
+    rule: RecommendationRule | None = None,
+) -> OrderScan:
+    """Fit ARX models of each order on the same rows and run the order tests.
+
+    Parameters
+    ----------
+    data : IOData
+        The record (one input).
+    orders : iterable of int
+        Consecutive model orders to fit, each >= ``delay``.
+    delay : int or "auto"
+        Input delay d in samples for every order (b_0 .. b_{d-1} zero);
+        ``"auto"`` estimates it for the largest order, at most the smallest
+        order (:func:`feeddrive.ident.estimate_delay`).
+    initial : {"skip", "zero"}
+        Start of the sum; ``"skip"`` starts where the largest order's regressor
+        is measured, for every order.
+    rule : RecommendationRule, optional
+        Thresholds and voters of the recommendation.
+
+    Returns
+    -------
+    OrderScan
+    """
+    initial = check_initial(initial)
+    orders = _check_orders(orders)
+    lo, hi = orders[0], orders[-1]
+    d = resolve_delay(data, delay, hi, initial, max_delay=lo)
+    Layout.arx(lo, d)  # checks the delay against the lowest order
+    layout = Layout.arx(hi, d)
+    fac = Factorization.of(data, layout, initial)
+    models: dict[int, PulseTransferFunction] = {}
+    rows = []
+    for m in orders:
+        p = n_params(m, d)
+        theta, rank = fac.solve(p)
+        sv = fac.singular_values(p)
+        models[m] = PulseTransferFunction(*layout.polynomials(theta, m), d, dt=data.dt)
+        rows.append(
+            {
+                "n_params": p,
+                "rank": rank,
+                "rss": fac.rss(p),
+                "log_det": criteria.log_determinant(sv),
+                "cond": criteria.condition_number(sv),
+            }
+        )
+    a_t = np.zeros((hi + 1, len(orders)))
+    b_t = np.zeros((hi + 1, len(orders)))
+    for i, m in enumerate(orders):
+        a_t[: m + 1, i] = models[m].a
+        b_t[: m + 1, i] = models[m].b
+    stats = pd.DataFrame(rows)
+    stats["response_sse"] = criteria.free_run_sse(a_t, b_t, data.u, data.y, fac.k0)
+    stats["step_change"] = criteria.step_changes(a_t, b_t, fac.n_rows)
+    y_rows = data.y[fac.k0 :]
+    return OrderScan(
+        data=data,
+        orders=orders,
+        delay=d,
+        delay_estimated=isinstance(delay, str),
+        initial=initial,
+        models=MappingProxyType(models),
+        n_rows=fac.n_rows,
+        output_power=float(y_rows @ y_rows) / fac.n_rows,
+        _stats=stats,
+        rule=rule or RecommendationRule(),
+    )

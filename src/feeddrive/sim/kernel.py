@@ -1,0 +1,248 @@
+"""The compiled integrator: fixed-step RK4 with located state events.
+
+Between events the drive is smooth, so classic RK4 with a step of at most
+``h_max`` is accurate; every discontinuity is met exactly:
+
+- time events (input breakpoints, output instants, line half-cycle ends) end
+  a step;
+- state events (SCR firing, current extinction, turn-on of an armed pair,
+  the slide stopping or breaking away) are detected by a sign change of their
+  event function over a step and located by the Illinois method on the step
+  length, to ``EVENT_TOL`` seconds; the step is then taken to the event and the
+  mode changed (:func:`feeddrive.sim.equations.apply_event`).
+
+The integration is resumable: it starts from a given state and mode and
+leaves them as they are at the end, so a digital controller can drive it one
+sampling interval at a time.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from feeddrive.sim.equations import (
+    EV_FIRE,
+    N_EVENTS,
+    N_STATES,
+    O_IDEAL,
+    X_I,
+    X_TH,
+    X_VP,
+    X_W,
+    X_XP,
+    apply_event,
+    armature_voltage,
+    control_voltage,
+    events,
+    half_cycle_end,
+    reference_voltage,
+    rhs,
+    start_half_cycle,
+)
+
+EVENT_TOL = 1e-11  # [s]
+
+#: columns of the kernel's output array, in order
+OUTPUT_COLUMNS = ("vrv", "fl", "x_p", "v_p", "theta_m", "omega_m", "i_a", "v_a", "v_c")
+
+_jit = nb.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_jit
+def _rk4(t, x, h, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, out):
+    n = x.size
+    rhs(t, x, mode, p, opts, u0, u1, k1)
+    for j in range(n):
+        xt[j] = x[j] + 0.5 * h * k1[j]
+    rhs(t + 0.5 * h, xt, mode, p, opts, u0, u1, k2)
+    for j in range(n):
+        xt[j] = x[j] + 0.5 * h * k2[j]
+    rhs(t + 0.5 * h, xt, mode, p, opts, u0, u1, k3)
+    for j in range(n):
+        xt[j] = x[j] + h * k3[j]
+    rhs(t + h, xt, mode, p, opts, u0, u1, k4)
+    for j in range(n):
+        out[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@_jit
+def _segment(tb, vb, tail, t, u0, u1, j, left):
+    """Set input j's linear coefficients for the segment that starts at or before t.
+
+    With ``left`` true, the segment that ends at t (the value just before a jump at t).
+    """
+    n = tb.size
+    if left:
+        k = np.searchsorted(tb, t, side="left") - 1
+    else:
+        k = np.searchsorted(tb, t, side="right") - 1
+    if k < 0:
+        u0[j] = vb[0]
+        u1[j] = 0.0
+    elif k >= n - 1:
+        u1[j] = tail
+        u0[j] = vb[n - 1] - tail * tb[n - 1]
+    else:
+        dt = tb[k + 1] - tb[k]
+        slope = (vb[k + 1] - vb[k]) / dt if dt > 0.0 else 0.0
+        u1[j] = slope
+        u0[j] = vb[k] - slope * tb[k]
+
+
+@_jit
+def _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, left=False):
+    _segment(tb0, vb0, tl0, t, u0, u1, 0, left)
+    _segment(tb1, vb1, tl1, t, u0, u1, 1, left)
+    _segment(tb2, vb2, tl2, t, u0, u1, 2, left)
+
+
+@_jit
+def _apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
+    """Apply every event that happens at ``t``; returns how many.
+
+    An event happens when its function fell from > 0 (``g_before``) to <= 0;
+    SCR firing is level-triggered: a bank whose firing point has passed fires
+    as soon as it may (after a mode change or a jump of the command). After
+    each change of mode the event functions are evaluated again, so an event
+    is applied only if it still happens in the new mode. ``g`` is left at the
+    new mode's values.
+    """
+    count = 0
+    applied = np.zeros(N_EVENTS, dtype=np.bool_)
+    events(t, x, mode, p, opts, u0, u1, g)
+    changed = True
+    while changed:
+        changed = False
+        for j in range(N_EVENTS):
+            if applied[j]:
+                continue
+            if g[j] <= 0.0 and (j == EV_FIRE or g_before[j] > 0.0):
+                apply_event(j, t, x, mode, p, opts, u0, u1)
+                applied[j] = True
+                count += 1
+                events(t, x, mode, p, opts, u0, u1, g)
+                changed = True
+                break
+    return count
+
+
+@_jit
+def integrate(x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1,
+              tb2, vb2, tl2, h_max, out):
+    """Integrate from ``t0`` through every time in ``t_out``, writing outputs into ``out``.
+
+    ``x`` and ``mode`` are updated in place to the state at ``t_out[-1]``.
+    ``breaks`` is the sorted array of all input breakpoint times. Returns the
+    number of steps taken and the number of state events located.
+    """
+    n = x.size
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    xt = np.empty(n)
+    xn = np.empty(n)
+    xe = np.empty(n)
+    u0 = np.zeros(3)
+    u1 = np.zeros(3)
+    g0 = np.empty(N_EVENTS)
+    g1 = np.empty(N_EVENTS)
+    ge = np.empty(N_EVENTS)
+    scr = opts[O_IDEAL] == 0.0
+
+    t = t0
+    # an input that jumps at t0 is a crossing too: compare with the values just before
+    _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, True)
+    events(t, x, mode, p, opts, u0, u1, g0)
+    _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
+    n_events = _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+    events(t, x, mode, p, opts, u0, u1, g0)
+    ib = np.searchsorted(breaks, t, side="right")
+    steps = 0
+    for io in range(t_out.size):
+        t_target = t_out[io]
+        while t < t_target:
+            t_next = t_target
+            if ib < breaks.size and breaks[ib] < t_next:
+                t_next = breaks[ib]
+            if scr:
+                th = half_cycle_end(mode, p, opts)
+                if th < t_next:
+                    t_next = th
+            h = t_next - t
+            at_time_event = True
+            if h > h_max:
+                h = h_max
+                at_time_event = False
+            _rk4(t, x, h, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xn)
+            events(t + h, xn, mode, p, opts, u0, u1, g1)
+            steps += 1
+            # earliest state event in the step, if any
+            tau_best = h + 1.0
+            for j in range(N_EVENTS):
+                if g0[j] > 0.0 and g1[j] <= 0.0:
+                    ta, ga, tb_, gb = 0.0, g0[j], h, g1[j]
+                    side = 0
+                    for _ in range(100):
+                        if tb_ - ta <= EVENT_TOL:
+                            break
+                        tc = tb_ - gb * (tb_ - ta) / (gb - ga)
+                        if not (ta < tc < tb_):
+                            tc = 0.5 * (ta + tb_)
+                        _rk4(t, x, tc, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe)
+                        events(t + tc, xe, mode, p, opts, u0, u1, ge)
+                        gc = ge[j]
+                        if gc <= 0.0:
+                            tb_, gb = tc, gc
+                            if side == -1:
+                                ga *= 0.5
+                            side = -1
+                        else:
+                            ta, ga = tc, gc
+                            if side == 1:
+                                gb *= 0.5
+                            side = 1
+                    if tb_ < tau_best:
+                        tau_best = tb_
+            if tau_best <= h:
+                if tau_best < h:
+                    _rk4(t, x, tau_best, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xn)
+                    t = t + tau_best
+                    at_time_event = False
+                else:
+                    t = t + h
+                for j in range(n):
+                    x[j] = xn[j]
+                n_events += _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+            else:
+                for j in range(n):
+                    x[j] = xn[j]
+                t = t_next if at_time_event else t + h
+                if not at_time_event:
+                    for j in range(N_EVENTS):
+                        g0[j] = g1[j]
+                    continue
+            if at_time_event and t >= t_next:
+                t = t_next
+                events(t, x, mode, p, opts, u0, u1, g0)
+                if scr and t >= half_cycle_end(mode, p, opts):
+                    start_half_cycle(mode)
+                while ib < breaks.size and breaks[ib] <= t:
+                    ib += 1
+                _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
+                n_events += _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+            events(t, x, mode, p, opts, u0, u1, g0)
+        out[io, 0] = reference_voltage(t, x, p, opts, u0, u1)
+        out[io, 1] = u0[1] + u1[1] * t
+        out[io, 2] = x[X_XP]
+        out[io, 3] = x[X_VP]
+        out[io, 4] = x[X_TH]
+        out[io, 5] = x[X_W]
+        out[io, 6] = x[X_I]
+        out[io, 7] = armature_voltage(t, x, mode, p, opts, u0, u1)
+        out[io, 8] = control_voltage(t, x, p, opts, u0, u1)
+    return steps, n_events
+
+
+__all__ = ["integrate", "OUTPUT_COLUMNS", "EVENT_TOL", "N_STATES"]

@@ -1,0 +1,143 @@
+"""A reference solution of the same hybrid equations by ``scipy.integrate.solve_ivp``.
+
+Slow, independent of the compiled integrator's step and event logic: the
+drive is integrated segment by segment with an adaptive method (DOP853 by
+default); time events (input breakpoints, line half-cycle ends) end a segment,
+state events are solve_ivp's terminal events, located by its own root finder.
+Only the right-hand side, the event functions and the mode changes are shared
+with :mod:`feeddrive.sim.kernel` (they are the equations). Used by the tests
+that check the simulator's accuracy and by the speed benchmark.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from feeddrive.signals import as_signal
+from feeddrive.sim.drive import DEFAULT_LINE_PHASE, FeedDrive, InputLike
+from feeddrive.sim.equations import (
+    N_EVENTS,
+    N_STATES,
+    O_IDEAL,
+    apply_event,
+    events,
+    half_cycle_end,
+    initial_mode,
+    rhs,
+    start_half_cycle,
+)
+from feeddrive.sim.kernel import _apply_crossings, _set_inputs
+
+__all__ = ["reference_simulate"]
+
+#: absolute tolerances of the states (i, theta, omega, x_p, v_p, z1, z2)
+ATOL = np.array([1e-9, 1e-12, 1e-10, 1e-15, 1e-13, 1e-12, 1e-12])
+
+
+def reference_simulate(
+    drive: FeedDrive,
+    vrv: InputLike = None,
+    fl: InputLike = None,
+    *,
+    dt: float = 0.004,
+    samples: int = 100,
+    line_phase: float = DEFAULT_LINE_PHASE,
+    rtol: float = 1e-9,
+    method: str = "DOP853",
+    max_step: float = 2e-5,
+) -> dict[str, np.ndarray]:
+    """Slide position and velocity, motor angle and current of an open-loop experiment.
+
+    ``max_step`` [s] bounds the solver's step so that an event function
+    that dips below zero briefly is not stepped over.
+    Returns a dict of arrays ``t, x_p, v_p, theta_m, i_a`` sampled every ``dt``.
+    """
+    t_out = dt * np.arange(samples)
+    t_end = float(t_out[-1])
+    sigs = [as_signal(v, name=n, dt=dt, t_end=t_end) for n, v in (("vrv", vrv), ("fl", fl), ("xr", None))]
+    args = []
+    for s in sigs:
+        args += [s.t, s.v, float(s.tail_slope)]
+    p = drive.params.to_array()
+    opts = np.array([float(line_phase), float(drive.amplifier == "ideal"), 0.0])
+    scr = opts[O_IDEAL] == 0.0
+    x = np.zeros(N_STATES)
+    mode = initial_mode(p, opts)
+    u0, u1 = np.zeros(3), np.zeros(3)
+    g0, g1 = np.empty(N_EVENTS), np.empty(N_EVENTS)
+    breaks = np.unique(np.concatenate([s.t for s in sigs]))
+
+    def set_inputs(t: float, left: bool = False) -> None:
+        _set_inputs(t, *args, u0, u1, left)
+
+    set_inputs(0.0, left=True)
+    events(0.0, x, mode, p, opts, u0, u1, g0)
+    set_inputs(0.0)
+    _apply_crossings(0.0, x, mode, p, opts, u0, u1, g0, g1)
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        dy = np.empty(N_STATES)
+        rhs(t, y, mode, p, opts, u0, u1, dy)
+        return dy
+
+    def make_event(j: int):
+        def ev(t: float, y: np.ndarray) -> float:
+            g = np.empty(N_EVENTS)
+            events(t, y, mode, p, opts, u0, u1, g)
+            return 1.0 if np.isnan(g[j]) else float(g[j])
+
+        ev.terminal = True
+        ev.direction = -1.0
+        return ev
+
+    evs = [make_event(j) for j in range(N_EVENTS)]
+    out = np.empty((samples, 4))
+    t = 0.0
+    io = 0
+    while io < samples:
+        while io < samples and t_out[io] <= t:
+            out[io] = x[3], x[4], x[1], x[0]
+            io += 1
+        if io >= samples:
+            break
+        t_next = t_end
+        nb = breaks[breaks > t]
+        if nb.size:
+            t_next = min(t_next, float(nb[0]))
+        if scr:
+            t_next = min(t_next, float(half_cycle_end(mode, p, opts)))
+        active = [evs[j] for j in range(N_EVENTS) if not np.isnan(_event_values(t, x, mode, p, opts, u0, u1)[j])]
+        sol = solve_ivp(f, (t, t_next), x, method=method, rtol=rtol, atol=ATOL,
+                        events=active or None, dense_output=True, max_step=max_step)
+        hit = None
+        t_stop = float(sol.t[-1])
+        if sol.status == 1:
+            for ev, te in zip(active, sol.t_events, strict=True):
+                if te.size and (hit is None or te[0] < t_stop_ev):
+                    hit, t_stop_ev = evs.index(ev), float(te[0])
+            t_stop = t_stop_ev
+        while io < samples and t_out[io] <= t_stop:
+            y = sol.sol(t_out[io])
+            out[io] = y[3], y[4], y[1], y[0]
+            io += 1
+        x = np.array(sol.sol(t_stop), dtype=float)
+        t = t_stop
+        if hit is not None:
+            apply_event(hit, t, x, mode, p, opts, u0, u1)
+            # a firing point already passed fires at once (level-triggered, as in the kernel)
+            _apply_crossings(t, x, mode, p, opts, u0, u1, np.full(N_EVENTS, np.nan), g1)
+            continue
+        # time event
+        events(t, x, mode, p, opts, u0, u1, g0)
+        if scr and t >= half_cycle_end(mode, p, opts) - 1e-15:
+            start_half_cycle(mode)
+        set_inputs(t)
+        _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+    return {"t": t_out, "x_p": out[:, 0], "v_p": out[:, 1], "theta_m": out[:, 2], "i_a": out[:, 3]}
+
+
+def _event_values(t, x, mode, p, opts, u0, u1) -> np.ndarray:
+    g = np.empty(N_EVENTS)
+    events(t, x, mode, p, opts, u0, u1, g)
+    return g

@@ -1,0 +1,135 @@
+"""``feeddrive reproduce``: one run, checked by its files, its page and its figures' data."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from feeddrive.cli._app import app
+from feeddrive.ident.model import PulseTransferFunction
+from feeddrive.paper import TABLE1, TABLE2
+from feeddrive.plot import plot_response
+from feeddrive.report import inspect_page
+from feeddrive.report.reproduction import (
+    PULSES,
+    RELATIVE_ERROR_LIMIT,
+    Reproduction,
+    pole_distance,
+    reproduce,
+)
+from test_report_browser import assert_shown, needs_browser
+
+FIGURES = [
+    "figure2",
+    "figure3",
+    "figure4",
+    "figure5",
+    *(
+        f"{t}_{k}"
+        for t in ("table1", "table2")
+        for k in ("orders", "pole_zero", "bode", "residuals")
+    ),
+]
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    out = tmp_path_factory.mktemp("reproduction")
+    result = CliRunner().invoke(app, ["reproduce", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    return out, result.output
+
+
+@pytest.fixture(scope="module")
+def rep() -> Reproduction:
+    return reproduce()
+
+
+def test_it_prints_both_tables_beside_the_paper(run: tuple[Path, str]) -> None:
+    _, output = run
+    assert "Table 1: slide velocity" in output and "Table 2: slide position" in output
+    assert "3 paper" in output and "0.3973±j0.9088" in output  # the paper's order-3 poles
+    assert "figure3, order-3 model: RMS error" in output
+
+
+def test_it_writes_every_file(run: tuple[Path, str]) -> None:
+    out, _ = run
+    assert sorted(p.stem for p in (out / "figures").glob("*.png")) == sorted(FIGURES)
+    models = sorted(p.name for p in (out / "models").glob("*.json"))
+    expected = [f"{e.key}_order{m}.json" for e in (TABLE1, TABLE2) for m in e.orders]
+    assert models == sorted(expected)
+    doc = json.loads((out / "models" / "table1_order3.json").read_text())
+    model = PulseTransferFunction.from_dict(doc)
+    assert (model.order, model.delay, doc["output_unit"]) == (3, 2, "m/s")
+    summary = json.loads((out / "summary.json").read_text())
+    for name, table in summary["tables"].items():
+        frame = pd.read_csv(out / "tables" / f"{name}.csv")
+        assert frame.shape == (len(table["rows"]), len(table["columns"]))
+
+
+def test_the_page_is_self_contained_and_shows_the_json_numbers(run: tuple[Path, str]) -> None:
+    out, _ = run
+    found = inspect_page((out / "report.html").read_text(encoding="utf-8"))
+    assert found.ok, found.problems
+    assert found.images == len(FIGURES)
+    summary = json.loads((out / "summary.json").read_text())
+    numbers = [
+        v
+        for table in summary["tables"].values()
+        for row in table["rows"]
+        for v in row
+        if isinstance(v, int | float) and not isinstance(v, bool)
+    ]
+    assert found.values == numbers
+    table1 = summary["tables"]["table1_orders"]["rows"]
+    ours = next(i for i, r in enumerate(table1) if r[0].startswith("equation error"))
+    assert table1[ours + 1][1] == "paper"
+    assert table1[ours + 1][2:] == pytest.approx(
+        [0.2483, 0.3449e-2, 0.3014e-2, 0.9309e-3, 0.8502e-3]
+    )
+
+
+@needs_browser
+def test_a_browser_shows_the_whole_page(run: tuple[Path, str], tmp_path: Path) -> None:
+    out, _ = run
+    summary = json.loads((out / "summary.json").read_text())
+    assert_shown(out / "report.html", tmp_path, images=len(FIGURES), tables=len(summary["tables"]))
+
+
+def test_the_figures_carry_the_responses(rep: Reproduction) -> None:
+    run1 = rep.runs[0]
+    c = run1.validations["figure3"]
+    u = c.data.u
+    assert u[:4].tolist() == [1.0] * 4 and not u[4:].any()  # 1.0 V for 0.016 s at 4 ms
+    tri = run1.validations["figure4"].data.u  # 0.5 V at 0.05 s, between samples 12 and 13
+    assert tri[12] == tri[13] == pytest.approx(0.48) and tri[25:].max() == 0.0
+    p = plot_response(c)
+    np.testing.assert_allclose(p.curves["simulated drive"].y, 100 * c.data.y)
+    np.testing.assert_allclose(p.curves["order-3 model"].y, 100 * run1.model.simulate(u))
+    assert run1.model.order == 3 and rep.runs[1].model.order == 4
+
+
+def test_the_response_error_is_the_order_scans(rep: Reproduction) -> None:
+    for run in rep.runs:
+        m = run.experiment.chosen_order
+        figure = next(iter(run.validations))  # the identification record itself
+        expected = run.scan.table.at[m, "response_error"]
+        assert run.validations[figure].response_error == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("figure", sorted(PULSES))
+def test_pulse_validations_of_the_third_order_model(rep: Reproduction, figure: str) -> None:
+    c = rep.runs[0].validations[figure]
+    assert c.relative_error <= RELATIVE_ERROR_LIMIT
+    assert c.polarity_ok, f"sign disagreements at samples {c.turning_points[~c.polarity_agrees]}"
+
+
+def test_pole_distance_matches_each_pole_once() -> None:
+    ours = np.array([0.6, 0.4 + 0.9j, 0.4 - 0.9j])
+    paper = np.array([0.4 - 0.91j, 0.65, 0.4 + 0.91j])
+    assert pole_distance(ours, paper) == pytest.approx(0.05)
