@@ -26,7 +26,7 @@ PY = BIN / ("python.exe" if os.name == "nt" else "python")
 
 def setup() -> None:
     """Create .venv and install the package (editable, with test extras) when needed."""
-    if sys.version_info < (3, 11):
+    if sys.version_info < (3, 11):  # noqa: UP036 - run by whatever python3 a user has
         sys.exit(f"feeddrive needs Python 3.11 or newer, this is {sys.version.split()[0]}")
     stamp = VENV / ".feeddrive-installed"
     digest = hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()

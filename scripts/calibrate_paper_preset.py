@@ -7,38 +7,26 @@ This is the "quick least-squares check" of the simulator issue: its own small
 LS fit (numpy.linalg.lstsq on the column-scaled regressor), independent of
 feeddrive.ident. Run it to reproduce the numbers in docs/simulator.md:
 
-    python scripts/calibrate_paper_preset.py            # evaluate the preset
-    python scripts/calibrate_paper_preset.py --search   # search from the preset
+    python scripts/calibrate_paper_preset.py                # evaluate the preset
+    python scripts/calibrate_paper_preset.py --search 600   # search from it for 10 minutes
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
+import time
 
 import numpy as np
 from scipy import optimize
 
 from feeddrive import signals
+from feeddrive.paper import TABLE1, TABLE2, printed_roots
 from feeddrive.sim import DriveParams, FeedDrive
-from feeddrive.sim.presets import paper_params
+from feeddrive.sim.presets import PAPER_SPEED_PER_VOLT, ktac_for_speed, paper_params
 
-TABLES = json.loads((Path(__file__).resolve().parents[2] / "shared/paper/tables.json").read_text())
-
-
-def _poles(entry) -> np.ndarray:
-    out = []
-    for p in entry:
-        if isinstance(p, list):
-            out += [complex(p[0], p[1]), complex(p[0], -p[1])]
-        else:
-            out.append(complex(p))
-    return np.array(out)
-
-
-T1 = _poles(TABLES["table1"]["poles"]["3"])
-T2 = _poles(TABLES["table2"]["poles"]["4"])
+T1 = printed_roots(TABLE1, 3)[0]  # the paper's order-3 poles of Table 1
+T2 = printed_roots(TABLE2, 4)[0]  # the paper's order-4 poles of Table 2
 
 
 def ls_fit(u: np.ndarray, y: np.ndarray, m: int, d: int) -> tuple[np.ndarray, np.ndarray, float]:
@@ -65,17 +53,39 @@ def match(found: np.ndarray, target: np.ndarray) -> np.ndarray:
     return out
 
 
+def _a_tilde(a: np.ndarray, b: np.ndarray, d: int) -> float:
+    bb = np.concatenate([np.zeros(d), b])
+    return float(np.arange(bb.size) @ bb / bb.sum() - np.arange(a.size) @ a / a.sum())
+
+
 def experiments(params: DriveParams, line_phase: float = 0.0) -> dict[str, object]:
+    """The paper's two step tests on ``params``, identified as in the paper, and the figures
+    the calibration targets: order-3 (Table 1) and order-4 (Table 2) poles against the
+    paper's, the order-test patterns (error falls, the order-4 cancellation and A-tilde
+    invariance in Table 1), equation error, and hardware figures."""
     drive = FeedDrive(params)
     r1 = drive.simulate(vrv=signals.step(1.0), dt=0.004, samples=100, line_phase=line_phase)
-    a1, b1, e1 = ls_fit(r1["vrv"], r1["v_p"], 3, 2)
     r2 = drive.simulate(fl=signals.step(10230.0), dt=0.004, samples=100, line_phase=line_phase)
-    a2, b2, e2 = ls_fit(r2["fl"], r2["x_p"], 4, 1)
-    p1, p2 = np.roots(a1), np.roots(a2)
+    fits1 = {m: ls_fit(r1["vrv"], r1["v_p"], m, 2) for m in (2, 3, 4)}
+    fits2 = {m: ls_fit(r2["fl"], r2["x_p"], m, 1) for m in (3, 4)}
+    p1, p2 = np.roots(fits1[3][0]), np.roots(fits2[4][0])
+    a4, b4, _ = fits1[4]
+    z4 = np.roots(b4)
+    at3, at4 = _a_tilde(*fits1[3][:2], 2), _a_tilde(a4, b4, 2)
     return {
-        "poles1": p1, "poles2": p2, "d1": match(p1, T1), "d2": match(p2, T2),
-        "eq1_cm2": e1 * 1e4, "eq2_cm2": e2 * 1e4,
-        "imax1": float(np.max(np.abs(r1["i_a"]))), "imax2": float(np.max(np.abs(r2["i_a"]))),
+        "poles1": p1,
+        "poles2": p2,
+        "d1": match(p1, T1),
+        "d2": match(p2, T2),
+        "eq1_cm2": fits1[3][2] * 1e4,
+        "eq2_cm2": fits2[4][2] * 1e4,
+        "fall1_23": fits1[2][2] / fits1[3][2],
+        "fall1_34": fits1[3][2] / fits1[4][2],
+        "fall2_34": fits2[3][2] / fits2[4][2],
+        "cancel1_4": float(np.min(np.abs(np.roots(a4)[:, None] - z4[None, :]))),
+        "atilde_change1": abs(at4 - at3) / abs(at3),
+        "imax1": float(np.max(np.abs(r1["i_a"]))),
+        "imax2": float(np.max(np.abs(r2["i_a"]))),
         "vmax1": float(np.max(np.abs(r1["v_a"]))),
         "ripple1": float(np.std(r1["i_a"][50:])),
     }
@@ -87,46 +97,114 @@ def report(params: DriveParams) -> None:
     print("Table 1 order 3 poles:", np.sort_complex(r["poles1"]), "dist", r["d1"])
     print("Table 2 order 4 poles:", np.sort_complex(r["poles2"]), "dist", r["d2"])
     print(f"eq err T1 {r['eq1_cm2']:.4g} cm2/s2 (paper 3.449e-3); T2 {r['eq2_cm2']:.4g} cm2")
-    print(f"peak current T1 {r['imax1']:.1f} A, T2 {r['imax2']:.1f} A; peak v_a {r['vmax1']:.0f} V; "
-          f"current ripple (std, 0.2-0.4 s) {r['ripple1']:.1f} A")
+    print(
+        f"error falls: T1 2->3 {r['fall1_23']:.3g}x, 3->4 {r['fall1_34']:.3g}x; "
+        f"T2 3->4 {r['fall2_34']:.3g}x"
+        f" (paper 72x, 1.14x, 3.2x); T1 order-4 pole-zero distance {r['cancel1_4']:.3g} (0.012);"
+        f" A-tilde change 3->4 {100 * r['atilde_change1']:.2g}% (0.5%)"
+    )
+    print(
+        f"peak current T1 {r['imax1']:.1f} A, T2 {r['imax2']:.1f} A; peak v_a {r['vmax1']:.0f} V; "
+        f"current ripple (std, 0.2-0.4 s) {r['ripple1']:.1f} A"
+    )
     rec = FeedDrive(params).simulate(vrv=signals.step(1.0), dt=0.004, duration=4.0)
     v = np.mean(rec["v_p"][-250:]) * 60
     print(f"steady velocity at 1 V: {v:.4f} m/min (paper 2.65)")
 
 
-FREE = ("K", "M2", "La", "R", "Kv", "tau1", "tau3", "tau4", "c2", "Kt")
+#: fitted parameters and their plausible ranges (calibration-notes.md); J is the
+#: motor plus screw inertia [kg m^2] (M1 = J / alpha_r^2), Kb = Kt, Fs = Fc.
+BOUNDS = {
+    "J": (0.02, 0.1),
+    "M2": (500.0, 3000.0),
+    "K": (5e7, 3e8),
+    "Kv": (5.0, 3000.0),
+    "tau1": (0.015, 0.067),
+    "tau2": (1.4, 2.8),
+    "tau3": (0.014, 0.055),
+    "tau4": (0.001, 0.006),
+    "La": (0.005, 0.03),
+    "Kt": (0.4, 1.5),
+    "c2": (0.5, 3e4),
+    "Fc": (150.0, 400.0),
+    "R": (0.2, 1.0),
+}
 
 
-def search(params: DriveParams, iters: int) -> DriveParams:
-    x0 = np.log([getattr(params, k) if getattr(params, k) > 0 else 1.0 for k in FREE])
+def build(z: np.ndarray) -> DriveParams:
+    """Drive parameters from log-values of :data:`BOUNDS`' names; Ktac sets 2.65 m/min per V."""
+    v = dict(zip(BOUNDS, np.exp(z), strict=True))
+    base = DriveParams(line_voltage=325.0)
+    v["M1"] = v.pop("J") / base.alpha_r**2
+    v["Kb"], v["Fs"] = v["Kt"], v["Fc"]
+    p = base.replace(**v)
+    return p.replace(Ktac=ktac_for_speed(p, PAPER_SPEED_PER_VOLT))
 
-    def build(z):
-        ch = dict(zip(FREE, np.exp(z), strict=True))
-        ch["Kb"] = ch["Kt"]
-        return params.replace(**ch)
 
-    def cost(z):
-        try:
-            r = experiments(build(z))
-        except Exception:
-            return 1e3
-        c = float(np.sum(r["d1"] ** 2) + 4 * np.sum(r["d2"] ** 2))
-        c += 0.02 * max(0.0, r["imax1"] / 250.0 - 1.0) ** 2
-        return c
+def _hinge(d: np.ndarray, tol: float) -> float:
+    return float(np.sum(np.maximum(0.0, d / tol - 0.6) ** 2))
 
-    res = optimize.minimize(cost, x0, method="Nelder-Mead",
-                            options={"maxiter": iters, "xatol": 1e-4, "fatol": 1e-9})
+
+def cost(z: np.ndarray) -> float:
+    """Distance from the paper: pole targets (0.02 resonance, 0.08 real pole, 0.03 Table 2),
+    equation error within 2.5x, the order-test patterns, and hardware limits."""
+    try:
+        r = experiments(build(z))
+    except Exception:  # an unusable corner of the box (e.g. an unstable loop)
+        return 1e3
+    d1, d2 = r["d1"], r["d2"]
+    c = _hinge(d1[1:], 0.02) + _hinge(d1[:1], 0.08) + _hinge(d2, 0.03)
+    c += 0.3 * max(0.0, abs(np.log(max(r["eq1_cm2"], 1e-12) / 3.449e-3)) - np.log(2.5)) ** 2
+    c += max(0.0, r["imax1"] / 300 - 1) ** 2 + max(0.0, r["ripple1"] / 20 - 1) ** 2
+    c += 0.01 * (np.sum(d1**2) / 0.02**2 + np.sum(d2**2) / 0.03**2) / 7
+    c += max(0.0, np.log(4.0 / max(r["fall2_34"], 1e-9))) ** 2
+    c += 0.3 * max(0.0, np.log(r["cancel1_4"] / 0.05)) ** 2
+    c += 0.3 * max(0.0, np.log(r["atilde_change1"] / 0.008)) ** 2
+    c += max(0.0, np.log(3.0 * max(r["fall1_34"], 1e-9) / max(r["fall1_23"], 1e-9))) ** 2
+    return c
+
+
+def search(seconds: float, seed: int) -> DriveParams:
+    """Differential evolution over :data:`BOUNDS`, starting from the preset, for ``seconds``."""
+    lo, hi = (np.log([b[i] for b in BOUNDS.values()]) for i in (0, 1))
+    p0 = paper_params()
+    start = {"J": p0.J, **{k: getattr(p0, k) for k in BOUNDS if k != "J"}}
+    x0 = np.clip(np.log([start[k] for k in BOUNDS]), lo + 1e-9, hi - 1e-9)
+    t0 = time.time()
+    res = optimize.differential_evolution(
+        cost,
+        list(zip(lo, hi, strict=True)),
+        seed=seed,
+        maxiter=10_000,
+        popsize=12,
+        tol=0,
+        polish=False,
+        init="sobol",
+        x0=x0,
+        mutation=(0.5, 1.0),
+        recombination=0.7,
+        callback=lambda xk, convergence=None: time.time() - t0 > seconds,
+    )
     best = build(res.x)
-    print("cost", res.fun, {k: float(getattr(best, k)) for k in FREE})
+    print(
+        "cost",
+        res.fun,
+        json.dumps({k: float(v) for k, v in zip(BOUNDS, np.exp(res.x), strict=True)}),
+    )
     return best
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--search", action="store_true")
-    ap.add_argument("--iters", type=int, default=400)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--search",
+        type=float,
+        metavar="SECONDS",
+        default=0.0,
+        help="search for this long (the preset was found in about 40 min on 2 cores)",
+    )
+    ap.add_argument("--seed", type=int, default=93)
     args = ap.parse_args()
-    p = paper_params()
-    if args.search:
-        p = search(p, args.iters)
-    report(p)
+    report(search(args.search, args.seed) if args.search else paper_params())

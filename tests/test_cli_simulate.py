@@ -14,11 +14,32 @@ runner = CliRunner()
 @pytest.mark.parametrize("suffix", ["csv", "parquet"])
 def test_simulate_writes_contract_columns(tmp_path, suffix):
     out = tmp_path / f"rec.{suffix}"
-    res = runner.invoke(app, [
-        "simulate", "--preset", "paper", "--input", "vrv", "--signal", "rect", "--amplitude", "1.0",
-        "--width", "0.016", "--start", "0.008", "--dt", "0.004", "--samples", "100", "--out", str(out),
-        "--plot", str(tmp_path / "rec.png"),
-    ])
+    res = runner.invoke(
+        app,
+        [
+            "simulate",
+            "--preset",
+            "paper",
+            "--input",
+            "vrv",
+            "--signal",
+            "rect",
+            "--amplitude",
+            "1.0",
+            "--width",
+            "0.016",
+            "--start",
+            "0.008",
+            "--dt",
+            "0.004",
+            "--samples",
+            "100",
+            "--out",
+            str(out),
+            "--plot",
+            str(tmp_path / "rec.png"),
+        ],
+    )
     assert res.exit_code == 0, res.output
     frame = pd.read_csv(out) if suffix == "csv" else pd.read_parquet(out)
     assert tuple(frame.columns) == CONTRACT_COLUMNS
@@ -32,9 +53,28 @@ def test_simulate_writes_contract_columns(tmp_path, suffix):
 
 def test_simulate_load_step(tmp_path):
     out = tmp_path / "fl.csv"
-    res = runner.invoke(app, ["simulate", "--input", "fl", "--signal", "step", "--amplitude", "10230",
-                              "--dt", "0.004", "--samples", "50", "--out", str(out), "--seed", "1",
-                              "--line-phase", "0.5"])
+    res = runner.invoke(
+        app,
+        [
+            "simulate",
+            "--input",
+            "fl",
+            "--signal",
+            "step",
+            "--amplitude",
+            "10230",
+            "--dt",
+            "0.004",
+            "--samples",
+            "50",
+            "--out",
+            str(out),
+            "--seed",
+            "1",
+            "--line-phase",
+            "0.5",
+        ],
+    )
     assert res.exit_code == 0, res.output
     frame = pd.read_csv(out)
     assert (frame["fl"] == 10230.0).all() and frame["x_p"].iloc[-1] > 0
@@ -43,7 +83,17 @@ def test_simulate_load_step(tmp_path):
 @pytest.mark.parametrize("signal", ["ramp", "prbs", "chirp", "tri"])
 def test_simulate_every_signal(tmp_path, signal):
     out = tmp_path / "s.csv"
-    args = ["simulate", "--signal", signal, "--amplitude", "0.5", "--samples", "60", "--out", str(out)]
+    args = [
+        "simulate",
+        "--signal",
+        signal,
+        "--amplitude",
+        "0.5",
+        "--samples",
+        "60",
+        "--out",
+        str(out),
+    ]
     if signal == "tri":
         args += ["--width", "0.1"]
     res = runner.invoke(app, args)
@@ -51,11 +101,14 @@ def test_simulate_every_signal(tmp_path, signal):
     assert len(pd.read_csv(out)) == 60
 
 
-@pytest.mark.parametrize("args, word", [
-    (["--signal", "rect"], "--width"),
-    (["--dt", "-1"], "dt"),
-    (["--samples", "0"], "samples"),
-])
+@pytest.mark.parametrize(
+    "args, word",
+    [
+        (["--signal", "rect"], "--width"),
+        (["--dt", "-1"], "dt"),
+        (["--samples", "0"], "samples"),
+    ],
+)
 def test_simulate_errors_are_one_line(tmp_path, args, word):
     import subprocess
     import sys

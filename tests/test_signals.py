@@ -18,8 +18,9 @@ def test_rect_and_tri_pulses():
     r = signals.rect(1.0, 0.016)
     assert r(np.array([0.0, 0.008, 0.016, 0.02])).tolist() == [1.0, 1.0, 0.0, 0.0]
     t = signals.tri(0.5, 0.1)
-    np.testing.assert_allclose(t(np.array([0.0, 0.025, 0.05, 0.075, 0.1, 0.2])),
-                               [0.0, 0.25, 0.5, 0.25, 0.0, 0.0])
+    np.testing.assert_allclose(
+        t(np.array([0.0, 0.025, 0.05, 0.075, 0.1, 0.2])), [0.0, 0.25, 0.5, 0.25, 0.0, 0.0]
+    )
 
 
 def test_ramp_unbounded_and_held():

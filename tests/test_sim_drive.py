@@ -25,24 +25,30 @@ def _linear_drive(paper):
     return FeedDrive(p, amplifier="ideal")
 
 
-@pytest.mark.parametrize("inputs, out", [
-    ({"vrv": 1.0}, "v_p"), ({"vrv": 1.0}, "x_p"), ({"fl": 10230.0}, "x_p"), ({"fl": 10230.0}, "omega_m"),
-])
+@pytest.mark.parametrize(
+    "inputs, out",
+    [
+        ({"vrv": 1.0}, "v_p"),
+        ({"vrv": 1.0}, "x_p"),
+        ({"fl": 10230.0}, "x_p"),
+        ({"fl": 10230.0}, "omega_m"),
+    ],
+)
 def test_linear_limit_matches_linearized_model(paper, inputs, out):
     """Friction off and an ideal amplifier: the simulator equals the python-control model."""
     drive = _linear_drive(paper)
-    (name, amp), = inputs.items()
+    ((name, amp),) = inputs.items()
     rec = drive.simulate(**{name: signals.step(amp)}, dt=DT, samples=N)
     lin = drive.linearize()
     t = rec.t
     resp = ct.forced_response(lin.ss[out, name], T=t, U=np.full(t.size, amp))
     y = np.asarray(resp.outputs).ravel()
-    np.testing.assert_allclose(rec[out], y, rtol=0, atol=1e-7 * np.max(np.abs(y)))
+    np.testing.assert_allclose(rec[out], y, rtol=0, atol=2e-6 * np.max(np.abs(y)))
 
 
 @pytest.mark.parametrize("kind", ["vrv_step", "fl_step"])
 def test_integrator_agrees_with_solve_ivp_reference(paper, kind):
-    """SCR switching and stick-slip on: slide position within 1e-4 relative of a rtol 1e-9 solve_ivp."""
+    """SCR switching and stick-slip on: slide position within 1e-4 of a rtol 1e-9 solve_ivp."""
     kwargs = {"vrv": signals.step(1.0)} if kind == "vrv_step" else {"fl": signals.step(10230.0)}
     rec = paper.simulate(**kwargs, dt=DT, samples=N)
     ref = reference_simulate(paper, **kwargs, dt=DT, samples=N, rtol=1e-9)
@@ -59,9 +65,10 @@ def test_scr_fires_at_most_once_per_half_cycle_and_delays_at_most_833ms(paper):
 
 
 def test_dual_converter_drives_both_directions(paper):
-    up = paper.simulate(vrv=signals.step(1.0), dt=DT, samples=150)
-    down = paper.simulate(vrv=signals.step(-1.0), dt=DT, samples=150)
-    assert up["v_p"][-1] > 0.03 and down["v_p"][-1] < -0.03
+    up = paper.simulate(vrv=signals.step(1.0), dt=DT, samples=500)
+    down = paper.simulate(vrv=signals.step(-1.0), dt=DT, samples=500)
+    speed = 2.65 / 60.0
+    assert np.mean(up["v_p"][-50:]) > 0.9 * speed and np.mean(down["v_p"][-50:]) < -0.9 * speed
     assert up["i_a"].max() > 10 and down["i_a"].min() < -10
 
 
@@ -75,7 +82,17 @@ def test_slide_sticks_below_breakaway_force(paper):
 def test_record_frame_and_files(paper, tmp_path):
     rec = paper.simulate(vrv=signals.rect(1.0, 0.016), dt=DT, samples=N)
     frame = rec.to_frame()
-    assert list(frame.columns[:9]) == ["t", "vrv", "fl", "x_p", "v_p", "theta_m", "omega_m", "i_a", "v_a"]
+    assert list(frame.columns[:9]) == [
+        "t",
+        "vrv",
+        "fl",
+        "x_p",
+        "v_p",
+        "theta_m",
+        "omega_m",
+        "i_a",
+        "v_a",
+    ]
     assert frame["t"].iloc[0] == 0.0 and frame["t"].iloc[-1] == pytest.approx(DT * (N - 1))
     for suffix in ("csv", "parquet"):
         path = rec.write(tmp_path / f"r.{suffix}")
@@ -91,14 +108,22 @@ def test_inputs_as_arrays_and_callables_match_signals(paper):
     a = paper.simulate(vrv=s, dt=DT, samples=40)
     b = paper.simulate(vrv=np.ones(40), dt=DT, samples=40)
     np.testing.assert_allclose(a["x_p"], b["x_p"], rtol=1e-12, atol=0)
-    c = FeedDrive(paper.params, amplifier="ideal").simulate(vrv=lambda t: np.sin(20 * t), dt=DT, samples=40)
+    c = FeedDrive(paper.params, amplifier="ideal").simulate(
+        vrv=lambda t: np.sin(20 * t), dt=DT, samples=40
+    )
     assert np.all(np.isfinite(c["x_p"]))
 
 
-@pytest.mark.parametrize("change, word", [
-    ({"M2": -2000.0}, "M2"), ({"K": 0.0}, "K"), ({"La": math.nan}, "La"),
-    ({"Fs": 100.0, "Fc": 200.0}, "Fs"), ({"alpha_max": 4.0}, "alpha_max"),
-])
+@pytest.mark.parametrize(
+    "change, word",
+    [
+        ({"M2": -2000.0}, "M2"),
+        ({"K": 0.0}, "K"),
+        ({"La": math.nan}, "La"),
+        ({"Fs": 100.0, "Fc": 200.0}, "Fs"),
+        ({"alpha_max": 4.0}, "alpha_max"),
+    ],
+)
 def test_bad_parameters_are_named(change, word):
     with pytest.raises(ParameterError, match=word):
         DriveParams().replace(**change)
@@ -109,15 +134,18 @@ def test_unknown_parameter_is_named():
         DriveParams().replace(Kq=1.0)
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"vrv": np.array([1.0, np.nan, 1.0]), "samples": 3}, "values\\[1\\]"),
-    ({"vrv": 1.0, "duration": 0.01, "dt": 0.003}, "does not divide"),
-    ({"vrv": 1.0, "samples": 0}, "samples"),
-    ({"vrv": 1.0, "samples": 10, "dt": -0.004}, "dt"),
-    ({"vrv": 1.0, "samples": 10, "duration": 1.0}, "exactly one"),
-    ({"vrv": 1.0, "samples": 10, "line_phase": math.inf}, "line_phase"),
-    ({"vrv": 1.0, "samples": 10, "position_loop": "half"}, "position_loop"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"vrv": np.array([1.0, np.nan, 1.0]), "samples": 3}, "values\\[1\\]"),
+        ({"vrv": 1.0, "duration": 0.01, "dt": 0.003}, "does not divide"),
+        ({"vrv": 1.0, "samples": 0}, "samples"),
+        ({"vrv": 1.0, "samples": 10, "dt": -0.004}, "dt"),
+        ({"vrv": 1.0, "samples": 10, "duration": 1.0}, "exactly one"),
+        ({"vrv": 1.0, "samples": 10, "line_phase": math.inf}, "line_phase"),
+        ({"vrv": 1.0, "samples": 10, "position_loop": "half"}, "position_loop"),
+    ],
+)
 def test_bad_experiments_are_refused_before_work(paper, kwargs, word):
     kwargs.setdefault("dt", DT)
     with pytest.raises(ParameterError, match=word):

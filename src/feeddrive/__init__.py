@@ -18,12 +18,18 @@ from feeddrive.exceptions import (
 )
 from feeddrive.data import IOData
 from feeddrive.ident import (
+    ARMA,
+    ARMAX,
     ARX,
+    IV,
     OrderScan,
+    OutputError,
     PulseTransferFunction,
     RecommendationRule,
+    RecursiveARMAX,
     RecursiveLeastSquares,
     arx,
+    dds_sequence,
     estimate_delay,
     order_scan,
 )
@@ -46,6 +52,12 @@ __all__ = [
     "ARX",
     "arx",
     "RecursiveLeastSquares",
+    "IV",
+    "ARMAX",
+    "RecursiveARMAX",
+    "OutputError",
+    "ARMA",
+    "dds_sequence",
     "estimate_delay",
     "order_scan",
     "OrderScan",

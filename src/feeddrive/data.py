@@ -17,7 +17,7 @@ import pandas as pd
 
 from feeddrive.exceptions import DataError
 
-__all__ = ["IOData"]
+__all__ = ["IOData", "uniform_step"]
 
 #: Default relative tolerance on the spacing of time stamps, see :meth:`IOData.from_frame`.
 TIME_RTOL = 1e-6
@@ -62,12 +62,24 @@ class IOData:
         Units of the samples as given, e.g. ``"V"`` and ``"m/s"``.
     t0 : float
         Time of the first sample [s].
+    segments : tuple of int
+        First sample of each experiment after the first, for a record merged
+        from several experiments (:func:`feeddrive.preprocess.merge`): the
+        estimators build no regressor that reaches across such a boundary.
+    trend : object, optional
+        What preprocessing removed from the samples (a
+        :class:`feeddrive.preprocess.Trend`), so that a model fitted to this
+        record can be used on the raw signals.
+    source_units : tuple of str
+        Units of the input and the output as the file gave them, before
+        :func:`feeddrive.io.read` converted the samples to SI (for display).
 
     Raises
     ------
     DataError
-        If a sample is NaN or infinite, the lengths differ, the record is empty
-        or ``dt`` is not a positive finite number.
+        If a sample is NaN or infinite, the lengths differ, the record is empty,
+        ``dt`` is not a positive finite number or ``segments`` are not
+        increasing sample indices inside the record.
     """
 
     u: np.ndarray
@@ -78,6 +90,9 @@ class IOData:
     input_unit: str = field(default="", kw_only=True)
     output_unit: str = field(default="", kw_only=True)
     t0: float = field(default=0.0, kw_only=True)
+    segments: tuple[int, ...] = field(default=(), kw_only=True)
+    trend: Any = field(default=None, kw_only=True)
+    source_units: tuple[str, str] = field(default=("", ""), kw_only=True)
 
     def __post_init__(self) -> None:
         u = _as_samples("u", self.u, (1, 2))
@@ -98,6 +113,13 @@ class IOData:
         object.__setattr__(self, "y", y)
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "t0", float(self.t0))
+        segments = tuple(int(b) for b in self.segments)
+        if any(b <= a for a, b in zip((0, *segments), (*segments, len(y)), strict=True)):
+            raise DataError(
+                f"segments == {self.segments!r}, must be increasing sample indices "
+                f"strictly between 0 and {len(y)}"
+            )
+        object.__setattr__(self, "segments", segments)
 
     # ------------------------------------------------------------------ views
     def __len__(self) -> int:
@@ -117,12 +139,24 @@ class IOData:
         """Return the record restricted to a slice of samples (a positive step decimates)."""
         if not isinstance(index, slice):
             raise DataError(f"IOData is indexed by a slice of samples, got {index!r}")
-        start, _, step = index.indices(len(self))
+        start, stop, step = index.indices(len(self))
         if step < 1:
             raise DataError(f"slice step == {step}, must be >= 1")
+        n = len(range(start, stop, step))
+        segments = sorted({-(-(b - start) // step) for b in self.segments if start < b < stop})
         return replace(
-            self, u=self.u[index], y=self.y[index], dt=self.dt * step, t0=self.t0 + start * self.dt
+            self,
+            u=self.u[index],
+            y=self.y[index],
+            dt=self.dt * step,
+            t0=self.t0 + start * self.dt,
+            segments=tuple(b for b in segments if 0 < b < n),
         )
+
+    def experiments(self) -> list[IOData]:
+        """The record cut at its ``segments``: one record per experiment."""
+        edges = (0, *self.segments, len(self))
+        return [self[a:b] for a, b in zip(edges[:-1], edges[1:], strict=True)]
 
     def __repr__(self) -> str:
         return (
@@ -180,7 +214,7 @@ class IOData:
         units : mapping, optional
             Unit of each column by name.
         rtol : float
-            Largest relative deviation of a time step from the mean step.
+            Largest relative deviation of a time step from the median step.
 
         Raises
         ------
@@ -201,7 +235,7 @@ class IOData:
         if dt is None:
             if time is None:
                 raise DataError("give either a time column (time=...) or the sampling interval dt")
-            dt, t0 = _uniform_step(
+            dt, t0 = uniform_step(
                 _as_samples(f"time column {time!r}", frame[time], (1,)), time, rtol
             )
         u = frame[inputs[0]] if len(inputs) == 1 else frame[inputs]
@@ -237,7 +271,7 @@ class IOData:
         return replace(data, t0=t0)
 
 
-def _uniform_step(t: np.ndarray, name: str, rtol: float) -> tuple[float, float]:
+def uniform_step(t: np.ndarray, name: str, rtol: float) -> tuple[float, float]:
     """Return (dt, t0) of strictly, uniformly increasing time stamps ``t`` [s]."""
     if t.shape[0] < 2:
         raise DataError(
@@ -251,12 +285,12 @@ def _uniform_step(t: np.ndarray, name: str, rtol: float) -> tuple[float, float]:
             f"time column {name!r} does not increase at row {row}: "
             f"t = {float(t[row])!r} after {float(t[row - 1])!r}"
         )
-    dt = float((t[-1] - t[0]) / (t.shape[0] - 1))
-    off = np.flatnonzero(np.abs(steps - dt) > rtol * dt)
+    typical = float(np.median(steps))
+    off = np.flatnonzero(np.abs(steps - typical) > rtol * typical)
     if off.size:
         row = int(off[0]) + 1
         raise DataError(
             f"time column {name!r} is not uniform at row {row}: step {float(steps[row - 1])!r} s "
-            f"differs from the mean step {dt!r} s by more than rtol={rtol:g}"
+            f"differs from the median step {typical!r} s by more than rtol={rtol:g}"
         )
-    return dt, float(t[0])
+    return float((t[-1] - t[0]) / (t.shape[0] - 1)), float(t[0])

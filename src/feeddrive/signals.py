@@ -143,7 +143,11 @@ def prbs(
     for ``duration``; ``seed`` rotates its start.
     """
     a = _finite("amplitude", amplitude)
-    tb, d, s = _positive("bit_time", bit_time), _positive("duration", duration), _finite("start", start)
+    tb, d, s = (
+        _positive("bit_time", bit_time),
+        _positive("duration", duration),
+        _finite("start", start),
+    )
     nbits = int(np.ceil(d / tb - 1e-9))
     nreg = max(2, int(np.ceil(np.log2(nbits + 1))))
     seq = sps.max_len_seq(nreg)[0]
@@ -202,8 +206,10 @@ def from_samples(values: np.ndarray, dt: float, start: float = 0.0, hold: str = 
     return Signal(t, np.repeat(vals, 2))
 
 
-def from_callable(func: Callable[[np.ndarray], np.ndarray], t_end: float, resolution: float) -> Signal:
-    """A signal sampled from ``func(t)`` on ``[0, t_end]`` every ``resolution`` [s], joined linearly."""
+def from_callable(
+    func: Callable[[np.ndarray], np.ndarray], t_end: float, resolution: float
+) -> Signal:
+    """A signal sampled from ``func(t)`` on ``[0, t_end]`` every ``resolution`` [s], linearly."""
     te, r = _positive("t_end", t_end), _positive("resolution", resolution)
     t = np.linspace(0.0, te, int(np.ceil(te / r)) + 1)
     v = np.asarray(func(t), dtype=float)

@@ -10,14 +10,16 @@ import sys
 
 from feeddrive.exceptions import FeedDriveError
 
-from ._app import app
-
 # Each import registers its command(s) on ``app``.
-from . import simulate  # noqa: E402,F401
-from . import report  # noqa: E402,F401
-from . import reproduce  # noqa: E402,F401
-from . import identify  # noqa: E402,F401
-from . import paper  # noqa: E402,F401
+from . import (
+    axis,  # noqa: E402,F401
+    identify,  # noqa: E402,F401
+    paper,  # noqa: E402,F401
+    report,  # noqa: E402,F401
+    reproduce,  # noqa: E402,F401
+    simulate,  # noqa: E402,F401
+)
+from ._app import app
 
 
 def main() -> None:

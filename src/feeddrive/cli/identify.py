@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from feeddrive import io
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError
 from feeddrive.ident import OrderScan, order_scan
@@ -26,17 +27,19 @@ class Initial(StrEnum):
     zero = "zero"
 
 
+class Method(StrEnum):
+    ls = "ls"
+    iv = "iv"
+    armax = "armax"
+    oe = "oe"
+
+
 def read_frame(path: Path) -> pd.DataFrame:
-    """Read a CSV or Parquet table (by suffix) into a DataFrame."""
+    """Read a CSV or Parquet table (by suffix) into a DataFrame in SI (:func:`io.read_frame`)."""
     suffix = path.suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
         raise DataError(f"{path}: unknown suffix {suffix!r}, give a .csv or .parquet file")
-    if not path.is_file():
-        raise DataError(f"{path}: no such file")
-    try:
-        return pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path)
-    except (ValueError, OSError, pd.errors.ParserError) as exc:
-        raise DataError(f"{path}: cannot read it: {exc}") from None
+    return io.read_frame(path)
 
 
 def parse_orders(text: str) -> range:
@@ -64,7 +67,7 @@ def scan_table(scan: OrderScan) -> Table:
     """The order tests as a rich table, laid out like the paper's Table 1."""
     header, rows = scan_cells(scan)
     names = f"{scan.data.input_name} -> {scan.data.output_name}"
-    title = f"Order tests, {names}, delay {scan.delay}, initial={scan.initial!r}"
+    title = f"Order tests ({scan.method}), {names}, delay {scan.delay}, initial={scan.initial!r}"
     table = Table(title=escape(title))
     table.add_column(header[0], style="bold")
     for h in header[1:]:
@@ -103,6 +106,14 @@ def identify(
     initial: Annotated[
         Initial, typer.Option("--initial", help="Start of the sum: skip, or zero (at rest).")
     ] = Initial.skip,
+    method: Annotated[
+        Method,
+        typer.Option(
+            "--method",
+            help="Estimator: ls (least squares), iv (instrumental variables), "
+            "armax (extended LS + prediction error; JSON adds 'c'), oe (output error).",
+        ),
+    ] = Method.ls,
     json_out: Annotated[
         Path | None, typer.Option("--json", help="Also write the scan as JSON here ('-': stdout).")
     ] = None,
@@ -111,8 +122,13 @@ def identify(
     scan_orders, scan_delay = parse_orders(orders), parse_delay(delay)
     data = IOData.from_frame(read_frame(file), input=input, output=output, dt=dt)
     err = Console(stderr=True)
-    err.print(f"identify: {len(data)} samples, dt = {data.dt:g} s, orders {orders}, delay {delay}")
-    scan = order_scan(data, orders=scan_orders, delay=scan_delay, initial=initial.value)
+    err.print(
+        f"identify: {len(data)} samples, dt = {data.dt:g} s, orders {orders}, delay {delay}, "
+        f"method {method.value}"
+    )
+    scan = order_scan(
+        data, orders=scan_orders, delay=scan_delay, initial=initial.value, method=method.value
+    )
     text = json.dumps(scan.to_dict(), indent=2, allow_nan=False)
     if json_out is not None and str(json_out) == "-":
         typer.echo(text)

@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, cast
 
 import typer
 
+from feeddrive import io
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError
 from feeddrive.report import write_page
 from feeddrive.report.result import IdentificationResult, load_result, result_report
 
 from ._app import app
-from .identify import read_frame
 
 
 def output_folder(path: Path) -> Path:
@@ -38,14 +38,11 @@ def read_data(result: IdentificationResult) -> IOData | None:
         typer.echo(f"feeddrive: note: {result.path.name} {why}; page without validation", err=True)
         return None
     u_col, y_col = result.data_columns()
-    u_unit, y_unit = result.units
-    return IOData.from_frame(
-        read_frame(path),
-        input=u_col,
-        output=y_col,
-        dt=float(result.raw["dt"]),
-        units={u_col: u_unit, y_col: y_unit},
-    )
+    given = dict(zip((u_col, y_col), result.units, strict=True))
+    units = {column: unit for column, unit in given.items() if unit}
+    dt = float(result.raw["dt"])
+    # one record: io.read returns a list only when given an ``experiment`` column
+    return cast(IOData, io.read(path, input=u_col, output=y_col, dt=dt, units=units or None))
 
 
 @app.command()

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from enum import Enum
 from pathlib import Path
+from typing import cast
 
+import numpy as np
 import typer
 
-from feeddrive import signals
+from feeddrive import noise, signals
 from feeddrive.exceptions import ParameterError
 from feeddrive.sim import DEFAULT_LINE_PHASE, FeedDrive
 from feeddrive.sim.record import CONTRACT_COLUMNS, SimRecord
@@ -23,6 +26,34 @@ class Preset(str, Enum):
 class Input(str, Enum):
     vrv = "vrv"
     fl = "fl"
+
+
+class NoiseColor(str, Enum):
+    white = "white"
+    colored = "colored"
+
+
+#: Columns that are not measured outputs (time and the inputs): never noisy.
+CLEAN_COLUMNS = ("t", "vrv", "fl", "xr")
+
+
+def add_measurement_noise(
+    record: SimRecord,
+    snr_db: float,
+    color: noise.NoiseColor,
+    seed: int | None,
+    columns: tuple[str, ...] | None,
+) -> tuple[SimRecord, list[str]]:
+    """The record with noise on every output column it writes, and the constant ones skipped.
+
+    A constant output (at rest through the test) has no signal power to set
+    a noise level against, and is written clean.
+    """
+    names = [c for c in (columns or tuple(record.columns)) if c not in CLEAN_COLUMNS]
+    moving = [c for c in names if np.ptp(record[c]) > 0.0]
+    noisy = noise.noise_frame({c: record[c] for c in moving}, snr_db, color, seed)
+    noisy_record = replace(record, columns={**record.columns, **noisy})
+    return noisy_record, [c for c in names if c not in moving]
 
 
 class SignalKind(str, Enum):
@@ -90,7 +121,11 @@ def simulate(
     start: float = typer.Option(0.0, help="Start of the test signal [s]."),
     width: float | None = typer.Option(None, help="Pulse width, ramp/PRBS/chirp duration [s]."),
     line_phase: float = typer.Option(DEFAULT_LINE_PHASE, help="Line-voltage angle at t = 0 [rad]."),
-    seed: int | None = typer.Option(None, help="Seed of the PRBS."),
+    seed: int | None = typer.Option(
+        None,
+        help="Seed of the PRBS and of the measurement noise (each its own stream: the clean "
+        "record is the same with or without --noise-snr).",
+    ),
     bit_time: float | None = typer.Option(None, help="PRBS bit time [s] (default: dt)."),
     f0: float = typer.Option(1.0, help="Chirp start frequency [Hz]."),
     f1: float = typer.Option(100.0, help="Chirp end frequency [Hz]."),
@@ -99,6 +134,12 @@ def simulate(
     amplifier: str = typer.Option("scr", help="'scr' (firing simulated) or 'ideal' (K_SCR)."),
     all_columns: bool = typer.Option(False, help="Also write v_c and alpha."),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw the record into this PNG."),
+    noise_snr: float | None = typer.Option(
+        None, "--noise-snr", help="Add measurement noise to every output column at this SNR [dB]."
+    ),
+    noise_color: NoiseColor = typer.Option(
+        NoiseColor.white, "--noise-color", help="Noise spectrum: white, or colored (low-pass)."
+    ),
 ) -> None:
     """Simulate a test on the drive, at rest before the signal starts; write one row per sample."""
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
@@ -109,7 +150,14 @@ def simulate(
                        dt if bit_time is None else bit_time, f0, f1, t_end)
     kwargs = {input.value: sig}
     record = drive.simulate(**kwargs, dt=dt, samples=samples, line_phase=line_phase)
-    record.write(out, columns=None if all_columns else CONTRACT_COLUMNS)
+    columns = None if all_columns else CONTRACT_COLUMNS
+    if noise_snr is not None:
+        color = cast(noise.NoiseColor, noise_color.value)
+        record, clean = add_measurement_noise(record, noise_snr, color, seed, columns)
+        typer.echo(f"noise at {noise_snr:g} dB ({noise_color.value}) on the outputs", err=True)
+        if clean:
+            typer.echo(f"constant columns left without noise: {', '.join(clean)}", err=True)
+    record.write(out, columns=columns)
     if plot is not None:
         plot_record(record, plot, input.value)
     typer.echo(f"wrote {samples} samples to {out}", err=True)

@@ -1,16 +1,23 @@
-"""Identification: equation-error least squares (batch and recursive), delay, order tests.
+"""Identification: least squares (batch and recursive), noise-aware estimators, order tests.
 
 Public names: the model :class:`PulseTransferFunction`; the estimators
 :class:`ARX` and :class:`RecursiveLeastSquares` and the function :func:`arx`;
+for noisy records :class:`IV`, :class:`ARMAX`, :class:`RecursiveARMAX` and
+:class:`OutputError`; for output-only signals :class:`ARMA` and
+:func:`dds_sequence` (with its result :class:`DDSSequence`);
 :func:`estimate_delay`; order selection :func:`order_scan` with its result
 :class:`OrderScan`, the :class:`RecommendationRule` and :class:`Verdict`.
 """
 
 from __future__ import annotations
 
+from feeddrive.ident.arma import ARMA, DDSSequence, dds_sequence
+from feeddrive.ident.armax import ARMAX, RecursiveARMAX
 from feeddrive.ident.arx import ARX, arx
 from feeddrive.ident.delay import estimate_delay
+from feeddrive.ident.iv import IV
 from feeddrive.ident.model import PulseTransferFunction
+from feeddrive.ident.oe import OutputError
 from feeddrive.ident.recommend import TESTS, RecommendationRule, Verdict
 from feeddrive.ident.rls import RecursiveLeastSquares
 from feeddrive.ident.scan import OrderScan, order_scan
@@ -20,6 +27,13 @@ __all__ = [
     "ARX",
     "arx",
     "RecursiveLeastSquares",
+    "IV",
+    "ARMAX",
+    "RecursiveARMAX",
+    "OutputError",
+    "ARMA",
+    "dds_sequence",
+    "DDSSequence",
     "estimate_delay",
     "order_scan",
     "OrderScan",

@@ -24,6 +24,7 @@ import numba
 import numpy as np
 
 from feeddrive.data import IOData
+from feeddrive.exceptions import DataError
 from feeddrive.ident.base import Estimator
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.regressor import INPUT, OUTPUT, Initial, Layout, check_data, check_initial
@@ -72,15 +73,32 @@ class Factorization:
 
     @classmethod
     def of(cls, data: IOData, layout: Layout, initial: Initial) -> Factorization:
-        """Factor the regressor of ``layout`` over the rows ``initial`` selects (checks data)."""
+        """Factor the regressor of ``layout`` over the rows ``initial`` selects (checks data).
+
+        A record merged from several experiments (``data.segments``) is factored
+        experiment by experiment, each with its own first rows, and the
+        triangular factors are stacked and reduced again: no regressor reaches
+        across a boundary.
+        """
         k0 = check_data(data, initial, layout.max_lag, layout.width)
-        n = len(data)
         pad = layout.max_lag if initial == "zero" else 0
-        u, y = _padded(data.u, pad), _padded(data.y, pad)
-        r = _tsqr(u, y, layout.kinds, layout.lags, k0, n, pad, BLOCK_ROWS)
+        factors, n_rows = [], 0
+        for part in data.experiments():
+            n = len(part)
+            if n <= k0:
+                continue
+            u, y = _padded(part.u, pad), _padded(part.y, pad)
+            factors.append(_tsqr(u, y, layout.kinds, layout.lags, k0, n, pad, BLOCK_ROWS))
+            n_rows += n - k0
+        if n_rows <= layout.width:
+            raise DataError(
+                f"the experiments of the record give {n_rows} rows for the sum; "
+                f"a model with {layout.width} parameters needs at least {layout.width + 1}"
+            )
+        r = factors[0] if len(factors) == 1 else np.linalg.qr(np.vstack(factors), mode="r")
         scale = _power_of_two_scale(np.sqrt(np.einsum("ij,ij->j", r, r)))
         r /= scale
-        return cls(layout, r, scale, k0, n - k0)
+        return cls(layout, r, scale, k0, n_rows)
 
     def rss(self, p: int) -> float:
         """Residual sum of squares of the least-squares fit on the first ``p`` columns."""

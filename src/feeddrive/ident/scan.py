@@ -2,7 +2,12 @@
 
 One factorisation of the largest order's regressor serves every order (see
 :mod:`feeddrive.ident.arx`); one free run of all models side by side gives the
-response errors, another their step responses.
+response errors, another their step responses. With ``method`` other than
+``"ls"`` each order is fitted by that estimator (IV, ARMAX, output error) on
+the same rows, and the information criteria and the whiteness test use its
+prediction error (for ARMAX (A y - B u)/C, for output error the response
+error) and its number of parameters; the factorisation still gives the
+regressor's condition number, determinant and rank.
 """
 
 from __future__ import annotations
@@ -20,14 +25,27 @@ import pandas as pd
 from feeddrive.data import IOData
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident import criteria
+from feeddrive.ident.armax import ARMAX
 from feeddrive.ident.arx import Factorization
 from feeddrive.ident.delay import resolve_delay
+from feeddrive.ident.iv import IV
 from feeddrive.ident.model import PulseTransferFunction
+from feeddrive.ident.oe import OutputError
 from feeddrive.ident.recommend import RecommendationRule, Verdict, compute_verdicts, recommend
 from feeddrive.ident.regressor import Initial, Layout, check_initial, n_params
 from feeddrive.ident.summary import html_table, scan_cells, text_table
+from feeddrive.validate.residuals import ResidualAnalysis
 
-__all__ = ["OrderScan", "order_scan"]
+__all__ = ["METHODS", "Method", "OrderScan", "order_scan"]
+
+Method = Literal["ls", "iv", "armax", "oe"]
+#: The estimators of :func:`order_scan`: least squares, instrumental variables,
+#: ARMAX (extended LS + prediction error), output error.
+METHODS: Mapping[str, type[IV] | type[ARMAX] | type[OutputError] | None] = MappingProxyType(
+    {"ls": None, "iv": IV, "armax": ARMAX, "oe": OutputError}
+)
+#: Largest lag and confidence of the whiteness test of the prediction error.
+WHITENESS_LAGS, WHITENESS_CONFIDENCE = 25, 0.99
 
 
 def _check_orders(orders: Iterable[int]) -> tuple[int, ...]:
@@ -71,6 +89,10 @@ class OrderScan:
         Mean squared output over those instants [output unit^2].
     rule : RecommendationRule
         Thresholds and voters of the recommendation.
+    method : {"ls", "iv", "armax", "oe"}
+        The estimator of every order.
+    noise : Mapping[int, ndarray]
+        The noise polynomial C = [1, c_1, ...] of each order (ARMAX only, else empty).
     """
 
     data: IOData
@@ -84,6 +106,8 @@ class OrderScan:
     _stats: pd.DataFrame = field(repr=False)
     rule: RecommendationRule = field(default_factory=RecommendationRule)
     _override: Verdict | None = field(default=None, repr=False)
+    method: Method = "ls"
+    noise: Mapping[int, np.ndarray] = field(default_factory=lambda: MappingProxyType({}))
 
     @cached_property
     def table(self) -> pd.DataFrame:
@@ -96,11 +120,15 @@ class OrderScan:
         ``pole_zero_distance``; ``a_tilde`` [samples]; ``step_change`` (largest
         change of the step response from the previous order, relative to its
         peak); ``f_pvalue`` (F-test of the previous order against this one);
-        ``aic``, ``fpe``, ``bic``.
+        ``prediction_error`` (mean squared one-step prediction error of the
+        method [output unit^2]; the equation error for LS and IV), and on it
+        ``aic``, ``fpe``, ``bic``, ``whiteness_statistic`` and ``white``
+        (portmanteau test, :class:`feeddrive.validate.ResidualAnalysis`).
         """
         s = {k: self._stats[k].to_numpy() for k in self._stats.columns}
         n = self.n_rows
         v = s["rss"] / n
+        pe = s["pe_sse"] / n
         logdet = s["log_det"]
         with np.errstate(invalid="ignore", over="ignore"):
             dv = np.append(np.exp(np.diff(logdet)), np.nan)
@@ -127,9 +155,12 @@ class OrderScan:
                 "a_tilde": [criteria.a_tilde(g.a, g.b) for g in models],
                 "step_change": s["step_change"],
                 "f_pvalue": f_p,
-                "aic": [criteria.aic(x, n, p) for x, p in zip(v, s["n_params"], strict=True)],
-                "fpe": [criteria.fpe(x, n, p) for x, p in zip(v, s["n_params"], strict=True)],
-                "bic": [criteria.bic(x, n, p) for x, p in zip(v, s["n_params"], strict=True)],
+                "prediction_error": pe,
+                "aic": [criteria.aic(x, n, p) for x, p in zip(pe, s["n_params"], strict=True)],
+                "fpe": [criteria.fpe(x, n, p) for x, p in zip(pe, s["n_params"], strict=True)],
+                "bic": [criteria.bic(x, n, p) for x, p in zip(pe, s["n_params"], strict=True)],
+                "whiteness_statistic": s["whiteness"],
+                "white": s["white"],
             },
             index=pd.Index(self.orders, name="order"),
         )
@@ -211,11 +242,14 @@ class OrderScan:
                 "b": self.models[m].b.tolist(),
                 "poles": roots(self.models[m].poles),
                 "zeros": roots(self.models[m].zeros),
+                **({"c": self.noise[m][1:].tolist()} if m in self.noise else {}),
                 **{k: num(t.at[m, k]) for k in _JSON_STATS},
+                "white": bool(t.at[m, "white"]),
             }
             for m in self.orders
         ]
         return {
+            "method": self.method,
             "dt": self.data.dt,
             "delay": self.delay,
             "initial": self.initial,
@@ -237,10 +271,16 @@ _JSON_STATS = (
     "determinant",
     "determinant_ratio",
     "a_tilde",
+    "prediction_error",
     "aic",
     "fpe",
     "bic",
 )
+
+
+def _equation_error(model: PulseTransferFunction, parts: list[IOData], k0: int) -> np.ndarray:
+    """y - predict over the rows k >= k0 of each experiment, experiments one after another."""
+    return np.concatenate([(part.y - model.predict(part))[k0:] for part in parts])
 
 
 def order_scan(
@@ -249,8 +289,9 @@ def order_scan(
     delay: int | Literal["auto"] = 1,
     initial: Initial = "skip",
     rule: RecommendationRule | None = None,
+    method: Method = "ls",
 ) -> OrderScan:
-    """Fit ARX models of each order on the same rows and run the order tests.
+    """Fit a model of each order on the same rows and run the order tests.
 
     Parameters
     ----------
@@ -267,12 +308,18 @@ def order_scan(
         is measured, for every order.
     rule : RecommendationRule, optional
         Thresholds and voters of the recommendation.
+    method : {"ls", "iv", "armax", "oe"}
+        Estimator of every order: equation-error least squares (:class:`ARX`,
+        default), :class:`IV`, :class:`ARMAX` (noise order = order) or
+        :class:`OutputError`, each with its default options.
 
     Returns
     -------
     OrderScan
     """
     initial = check_initial(initial)
+    if method not in METHODS:
+        raise ParameterError(f"method == {method!r}, must be one of {list(METHODS)}")
     orders = _check_orders(orders)
     lo, hi = orders[0], orders[-1]
     d = resolve_delay(data, delay, hi, initial, max_delay=lo)
@@ -280,19 +327,40 @@ def order_scan(
     layout = Layout.arx(hi, d)
     fac = Factorization.of(data, layout, initial)
     models: dict[int, PulseTransferFunction] = {}
+    noise: dict[int, np.ndarray] = {}
     rows = []
+    max_lag = max(1, min(WHITENESS_LAGS, fac.n_rows // 4))
+    parts = [part for part in data.experiments() if len(part) > fac.k0]
+    u_rows = np.concatenate([part.u[fac.k0 :] for part in parts])
     for m in orders:
         p = n_params(m, d)
         theta, rank = fac.solve(p)
         sv = fac.singular_values(p)
-        models[m] = PulseTransferFunction(*layout.polynomials(theta, m), d, dt=data.dt)
+        estimator = METHODS[method]
+        if estimator is None:
+            models[m] = PulseTransferFunction(*layout.polynomials(theta, m), d, dt=data.dt)
+            rss = pe_sse = fac.rss(p)
+            resid = _equation_error(models[m], parts, fac.k0)
+        else:  # one experiment only (the estimators check it)
+            est = estimator(order=m, delay=d, initial=initial).fit(data)
+            models[m] = est.model_
+            resid = est.resid_[-fac.n_rows :]
+            eq = _equation_error(est.model_, parts, fac.k0)
+            rss, pe_sse, p = float(eq @ eq), float(resid @ resid), est.n_params_
+            rank = getattr(est, "rank_", rank)
+            if isinstance(est, ARMAX):
+                noise[m] = est.c_
+        white = ResidualAnalysis(resid, u_rows, data.dt, max_lag, WHITENESS_CONFIDENCE)
         rows.append(
             {
                 "n_params": p,
                 "rank": rank,
-                "rss": fac.rss(p),
+                "rss": rss,
+                "pe_sse": pe_sse,
                 "log_det": criteria.log_determinant(sv),
                 "cond": criteria.condition_number(sv),
+                "whiteness": white.whiteness_statistic,
+                "white": white.white,
             }
         )
     a_t = np.zeros((hi + 1, len(orders)))
@@ -301,9 +369,13 @@ def order_scan(
         a_t[: m + 1, i] = models[m].a
         b_t[: m + 1, i] = models[m].b
     stats = pd.DataFrame(rows)
-    stats["response_sse"] = criteria.free_run_sse(a_t, b_t, data.u, data.y, fac.k0)
+    stats["response_sse"] = sum(
+        criteria.free_run_sse(a_t, b_t, part.u, part.y, fac.k0)
+        for part in data.experiments()
+        if len(part) > fac.k0
+    )
     stats["step_change"] = criteria.step_changes(a_t, b_t, fac.n_rows)
-    y_rows = data.y[fac.k0 :]
+    y_rows = np.concatenate([part.y[fac.k0 :] for part in data.experiments()])
     return OrderScan(
         data=data,
         orders=orders,
@@ -315,4 +387,6 @@ def order_scan(
         output_power=float(y_rows @ y_rows) / fac.n_rows,
         _stats=stats,
         rule=rule or RecommendationRule(),
+        method=method,
+        noise=MappingProxyType(noise),
     )

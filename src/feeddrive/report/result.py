@@ -7,6 +7,7 @@ the chosen model against the data as well::
     "data": {"path": "/abs/path/run.csv", "input": "vrv", "output": "v_p",
              "input_unit": "V", "output_unit": "m/s"}
 
+The units are optional (default: the file's own, from its column headers).
 Without ``"data"`` (or when the file has gone) the page has the order tests,
 poles and zeros and the frequency response only, and says so. Reading the
 file is the caller's (``feeddrive report``): this module does no I/O but the

@@ -5,4 +5,11 @@ from feeddrive.sim.linear import LinearDrive, linearize
 from feeddrive.sim.params import DriveParams
 from feeddrive.sim.record import SimRecord
 
-__all__ = ["FeedDrive", "DriveParams", "SimRecord", "LinearDrive", "linearize", "DEFAULT_LINE_PHASE"]
+__all__ = [
+    "FeedDrive",
+    "DriveParams",
+    "SimRecord",
+    "LinearDrive",
+    "linearize",
+    "DEFAULT_LINE_PHASE",
+]

@@ -9,7 +9,7 @@ import numpy as np
 
 from feeddrive.exceptions import ParameterError
 from feeddrive.signals import Signal, as_signal
-from feeddrive.sim.equations import N_STATES, O_CLOSED, O_IDEAL, O_PHASE, initial_mode
+from feeddrive.sim.equations import N_STATES, initial_mode
 from feeddrive.sim.kernel import OUTPUT_COLUMNS, integrate
 from feeddrive.sim.linear import LinearDrive, linearize
 from feeddrive.sim.params import DriveParams
@@ -40,8 +40,9 @@ class FeedDrive:
         Largest integration step [s].
     """
 
-    def __init__(self, params: DriveParams | None = None, *, amplifier: str = "scr",
-                 h_max: float = 2.5e-4) -> None:
+    def __init__(
+        self, params: DriveParams | None = None, *, amplifier: str = "scr", h_max: float = 1e-4
+    ) -> None:
         if amplifier not in ("scr", "ideal"):
             raise ParameterError(f"amplifier == {amplifier!r}, must be 'scr' or 'ideal'")
         if not (isinstance(h_max, (int, float)) and 0 < h_max <= 1e-3):
@@ -56,7 +57,9 @@ class FeedDrive:
         return cls(paper_params(), **kwargs)  # type: ignore[arg-type]
 
     def __repr__(self) -> str:
-        return f"FeedDrive(amplifier={self.amplifier!r}, resonance={self.params.resonance_hz:.1f} Hz)"
+        return (
+            f"FeedDrive(amplifier={self.amplifier!r}, resonance={self.params.resonance_hz:.1f} Hz)"
+        )
 
     def linearize(self, delay: float | None = None) -> LinearDrive:
         """The linearized drive as python-control objects (see :func:`feeddrive.sim.linearize`)."""
@@ -101,11 +104,14 @@ class FeedDrive:
         n = self._check_experiment(dt, samples, duration, line_phase, position_loop)
         t_out = dt * np.arange(n)
         t_end = float(t_out[-1]) if n > 1 else dt
-        sigs = [as_signal(v, name=name, dt=dt, t_end=t_end)
-                for name, v in (("vrv", vrv), ("fl", fl), ("xr", xr))]
+        sigs = [
+            as_signal(v, name=name, dt=dt, t_end=t_end)
+            for name, v in (("vrv", vrv), ("fl", fl), ("xr", xr))
+        ]
         p = self.params.to_array()
-        opts = np.array([float(line_phase), float(self.amplifier == "ideal"),
-                         float(position_loop == "closed")])
+        opts = np.array(
+            [float(line_phase), float(self.amplifier == "ideal"), float(position_loop == "closed")]
+        )
         x = np.zeros(N_STATES)
         mode = initial_mode(p, opts)
         breaks = np.unique(np.concatenate([s.t for s in sigs]))
@@ -127,8 +133,13 @@ class FeedDrive:
         return SimRecord(t=t_out, columns=columns, dt=float(dt), params=pr, experiment=experiment)
 
     @staticmethod
-    def _check_experiment(dt: float, samples: int | None, duration: float | None,
-                          line_phase: float, position_loop: str) -> int:
+    def _check_experiment(
+        dt: float,
+        samples: int | None,
+        duration: float | None,
+        line_phase: float,
+        position_loop: str,
+    ) -> int:
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ParameterError(f"dt == {dt!r}, must be a positive number of seconds")
         if not (isinstance(line_phase, (int, float)) and math.isfinite(line_phase)):
@@ -138,8 +149,12 @@ class FeedDrive:
         if (samples is None) == (duration is None):
             raise ParameterError("give exactly one of samples and duration")
         if duration is not None:
-            if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-                raise ParameterError(f"duration == {duration!r}, must be a positive number of seconds")
+            if not (
+                isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0
+            ):
+                raise ParameterError(
+                    f"duration == {duration!r}, must be a positive number of seconds"
+                )
             ratio = duration / dt
             if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
                 raise ParameterError(

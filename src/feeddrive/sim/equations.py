@@ -78,8 +78,9 @@ _jit = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
 @_jit
-def reference_voltage(t: float, x: np.ndarray, p: np.ndarray, opts: np.ndarray,
-                      u0: np.ndarray, u1: np.ndarray) -> float:
+def reference_voltage(
+    t: float, x: np.ndarray, p: np.ndarray, opts: np.ndarray, u0: np.ndarray, u1: np.ndarray
+) -> float:
     """Velocity reference V_rv [V] in force: the input, plus the position loop when closed."""
     vrv = u0[0] + u1[0] * t
     if opts[O_CLOSED] != 0.0:
@@ -89,8 +90,9 @@ def reference_voltage(t: float, x: np.ndarray, p: np.ndarray, opts: np.ndarray,
 
 
 @_jit
-def control_voltage(t: float, x: np.ndarray, p: np.ndarray, opts: np.ndarray,
-                    u0: np.ndarray, u1: np.ndarray) -> float:
+def control_voltage(
+    t: float, x: np.ndarray, p: np.ndarray, opts: np.ndarray, u0: np.ndarray, u1: np.ndarray
+) -> float:
     """SCR control voltage V_c [V]: compensator output with current-limit foldback."""
     e = reference_voltage(t, x, p, opts, u0, u1) - p[P_KTAC] * x[X_W]
     r1 = p[P_TAU1] / p[P_TAU2]
@@ -129,8 +131,15 @@ def timing_cosine(t: float, mode: np.ndarray, p: np.ndarray, opts: np.ndarray) -
 
 
 @_jit
-def armature_voltage(t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray,
-                     opts: np.ndarray, u0: np.ndarray, u1: np.ndarray) -> float:
+def armature_voltage(
+    t: float,
+    x: np.ndarray,
+    mode: np.ndarray,
+    p: np.ndarray,
+    opts: np.ndarray,
+    u0: np.ndarray,
+    u1: np.ndarray,
+) -> float:
     """Armature terminal voltage [V]: bridge output while conducting, else the back emf."""
     if opts[O_IDEAL] != 0.0:
         return p[P_VLINE] * 2.0 / math.pi / p[P_VREF] * control_voltage(t, x, p, opts, u0, u1)
@@ -146,8 +155,16 @@ def spring_force(x: np.ndarray, p: np.ndarray) -> float:
 
 
 @_jit
-def rhs(t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray, opts: np.ndarray,
-        u0: np.ndarray, u1: np.ndarray, dx: np.ndarray) -> None:
+def rhs(
+    t: float,
+    x: np.ndarray,
+    mode: np.ndarray,
+    p: np.ndarray,
+    opts: np.ndarray,
+    u0: np.ndarray,
+    u1: np.ndarray,
+    dx: np.ndarray,
+) -> None:
     """Time derivative of the state in the current mode, written into ``dx``."""
     alpha_r = p[P_LEAD] / (2.0 * math.pi)
     e = reference_voltage(t, x, p, opts, u0, u1) - p[P_KTAC] * x[X_W]
@@ -178,15 +195,25 @@ def rhs(t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray, opts: np.ndarr
 
 
 @_jit
-def slide_net_force(t: float, x: np.ndarray, p: np.ndarray, u0: np.ndarray, u1: np.ndarray) -> float:
+def slide_net_force(
+    t: float, x: np.ndarray, p: np.ndarray, u0: np.ndarray, u1: np.ndarray
+) -> float:
     """Force on a slide at rest, friction excluded [N]."""
     return spring_force(x, p) + u0[1] + u1[1] * t
 
 
 @_jit
-def events(t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray, opts: np.ndarray,
-           u0: np.ndarray, u1: np.ndarray, g: np.ndarray) -> None:
-    """Event functions of the current mode, written into ``g`` (event when g falls to <= 0; NaN: inactive)."""
+def events(
+    t: float,
+    x: np.ndarray,
+    mode: np.ndarray,
+    p: np.ndarray,
+    opts: np.ndarray,
+    u0: np.ndarray,
+    u1: np.ndarray,
+    g: np.ndarray,
+) -> None:
+    """Event functions of the current mode into ``g`` (event: g falls to <= 0; NaN: inactive)."""
     for j in range(N_EVENTS):
         g[j] = np.nan
     if opts[O_IDEAL] == 0.0:
@@ -228,15 +255,25 @@ def start_half_cycle(mode: np.ndarray) -> None:
 
 
 @_jit
-def forward_biased(t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray, opts: np.ndarray) -> bool:
+def forward_biased(
+    t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray, opts: np.ndarray
+) -> bool:
     """True where the armed pair's voltage would drive current in its bank's direction."""
     v = mode[M_PAIR] * line_voltage(t, p, opts) - p[P_KB] * x[X_W]
     return mode[M_BANK] * v > 0.0
 
 
 @_jit
-def apply_event(ev: int, t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray,
-                opts: np.ndarray, u0: np.ndarray, u1: np.ndarray) -> None:
+def apply_event(
+    ev: int,
+    t: float,
+    x: np.ndarray,
+    mode: np.ndarray,
+    p: np.ndarray,
+    opts: np.ndarray,
+    u0: np.ndarray,
+    u1: np.ndarray,
+) -> None:
     """Change the mode (and clip the state) for event ``ev`` happening at ``t``."""
     if ev == EV_FIRE:
         if mode[M_COND] == 0:

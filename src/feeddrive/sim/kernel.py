@@ -91,14 +91,14 @@ def _segment(tb, vb, tail, t, u0, u1, j, left):
 
 
 @_jit
-def _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, left=False):
+def set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, left=False):
     _segment(tb0, vb0, tl0, t, u0, u1, 0, left)
     _segment(tb1, vb1, tl1, t, u0, u1, 1, left)
     _segment(tb2, vb2, tl2, t, u0, u1, 2, left)
 
 
 @_jit
-def _apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
+def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
     """Apply every event that happens at ``t``; returns how many.
 
     An event happens when its function fell from > 0 (``g_before``) to <= 0;
@@ -128,8 +128,9 @@ def _apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
 
 
 @_jit
-def integrate(x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1,
-              tb2, vb2, tl2, h_max, out):
+def integrate(
+    x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, h_max, out
+):
     """Integrate from ``t0`` through every time in ``t_out``, writing outputs into ``out``.
 
     ``x`` and ``mode`` are updated in place to the state at ``t_out[-1]``.
@@ -153,10 +154,10 @@ def integrate(x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1,
 
     t = t0
     # an input that jumps at t0 is a crossing too: compare with the values just before
-    _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, True)
+    set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, True)
     events(t, x, mode, p, opts, u0, u1, g0)
-    _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
-    n_events = _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+    set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
+    n_events = apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
     events(t, x, mode, p, opts, u0, u1, g0)
     ib = np.searchsorted(breaks, t, side="right")
     steps = 0
@@ -214,7 +215,7 @@ def integrate(x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1,
                     t = t + h
                 for j in range(n):
                     x[j] = xn[j]
-                n_events += _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+                n_events += apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
             else:
                 for j in range(n):
                     x[j] = xn[j]
@@ -230,8 +231,8 @@ def integrate(x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1,
                     start_half_cycle(mode)
                 while ib < breaks.size and breaks[ib] <= t:
                     ib += 1
-                _set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
-                n_events += _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+                set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
+                n_events += apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
             events(t, x, mode, p, opts, u0, u1, g0)
         out[io, 0] = reference_voltage(t, x, p, opts, u0, u1)
         out[io, 1] = u0[1] + u1[1] * t
@@ -245,4 +246,4 @@ def integrate(x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1,
     return steps, n_events
 
 
-__all__ = ["integrate", "OUTPUT_COLUMNS", "EVENT_TOL", "N_STATES"]
+__all__ = ["integrate", "apply_crossings", "set_inputs", "OUTPUT_COLUMNS", "EVENT_TOL", "N_STATES"]

@@ -22,7 +22,7 @@ OUTPUTS = ("x_p", "v_p", "theta_m", "omega_m", "i_a")
 
 
 def _plant(p: DriveParams) -> ct.StateSpace:
-    """Motor and two-mass transmission: inputs v_a [V], F_L [N]; states i, theta, omega, x_p, v_p."""
+    """Motor and two-mass transmission: inputs v_a [V], F_L [N]; states i, theta, omega, x_p, v_p"""
     ar = p.alpha_r
     A = np.zeros((5, 5))
     B = np.zeros((5, 2))
@@ -44,8 +44,9 @@ def _plant(p: DriveParams) -> ct.StateSpace:
     C = np.zeros((5, 5))
     for row, state in enumerate((3, 4, 1, 2, 0)):
         C[row, state] = 1.0
-    return ct.ss(A, B, C, np.zeros((5, 2)), inputs=["v_a", "fl"], outputs=list(OUTPUTS),
-                 name="plant")
+    return ct.ss(
+        A, B, C, np.zeros((5, 2)), inputs=["v_a", "fl"], outputs=list(OUTPUTS), name="plant"
+    )
 
 
 def compensator(p: DriveParams) -> ct.TransferFunction:
@@ -73,7 +74,7 @@ class LinearDrive:
     delay: float
 
     def tf(self, output: str, input: str) -> ct.TransferFunction:
-        """Transfer function from ``input`` ('vrv' or 'fl') to ``output`` (one of :data:`OUTPUTS`)."""
+        """Transfer function from ``input`` ('vrv' or 'fl') to ``output`` (see :data:`OUTPUTS`)."""
         return ct.ss2tf(self.ss[output, input])
 
     @property
@@ -119,8 +120,9 @@ def linearize(params: DriveParams, delay: float | None = None, pade_order: int =
         num, den = ct.pade(float(delay), pade_order)
         amp = amp * ct.tf(num, den)
     forward = ct.tf2ss(compensator(p) * amp)
-    forward = ct.ss(forward.A, forward.B, forward.C, forward.D, inputs=["e"], outputs=["v_a"],
-                    name="amplifier")
+    forward = ct.ss(
+        forward.A, forward.B, forward.C, forward.D, inputs=["e"], outputs=["v_a"], name="amplifier"
+    )
     tach = ct.ss([], [], [], [[p.Ktac]], inputs=["omega_m"], outputs=["tach"], name="tach")
     error = ct.summing_junction(inputs=["vrv", "-tach"], output="e", name="error")
     closed = ct.interconnect(

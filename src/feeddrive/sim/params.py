@@ -98,8 +98,25 @@ class DriveParams:
 
     def __post_init__(self) -> None:
         positive = (
-            "line_voltage", "line_frequency", "v_ref", "current_limit", "scr_delay", "R", "La",
-            "Kt", "Kb", "lead", "M1", "M2", "K", "Ktac", "Kv", "tau1", "tau2", "tau3", "tau4",
+            "line_voltage",
+            "line_frequency",
+            "v_ref",
+            "current_limit",
+            "scr_delay",
+            "R",
+            "La",
+            "Kt",
+            "Kb",
+            "lead",
+            "M1",
+            "M2",
+            "K",
+            "Ktac",
+            "Kv",
+            "tau1",
+            "tau2",
+            "tau3",
+            "tau4",
             "Ke",
         )
         for name in positive:
@@ -114,9 +131,13 @@ class DriveParams:
                 "need 0 <= alpha_min < alpha_max <= pi"
             )
         if self.Fs < self.Fc:
-            raise ParameterError(f"Fs == {self.Fs} < Fc == {self.Fc}: static friction must be >= Coulomb")
+            raise ParameterError(
+                f"Fs == {self.Fs} < Fc == {self.Fc}: static friction must be >= Coulomb"
+            )
         if self.bank_deadband >= self.v_ref:
-            raise ParameterError(f"bank_deadband == {self.bank_deadband}, must be < v_ref == {self.v_ref}")
+            raise ParameterError(
+                f"bank_deadband == {self.bank_deadband}, must be < v_ref == {self.v_ref}"
+            )
 
     # -- derived quantities -------------------------------------------------
     @property
@@ -131,7 +152,7 @@ class DriveParams:
 
     @property
     def K_scr(self) -> float:
-        """Average gain of the SCR amplifier in continuous conduction [V/V]: 2 V_peak / (pi v_ref)."""
+        """Mean gain of the SCR amplifier in continuous conduction [V/V]: 2 V_peak / (pi v_ref)."""
         return 2.0 * self.line_voltage / (math.pi * self.v_ref)
 
     @property
@@ -153,7 +174,9 @@ class DriveParams:
 
     def to_dict(self) -> dict[str, float]:
         """The parameters as a plain dict (SI units)."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "notes"}
+        return {
+            f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "notes"
+        }
 
     def to_array(self) -> np.ndarray:
         """The parameters packed for the compiled kernel, in :data:`PARAM_INDEX` order."""

@@ -32,20 +32,33 @@ def ktac_for_speed(params: DriveParams, speed_per_volt: float) -> float:
 
 
 def paper_params() -> DriveParams:
-    """The horizontal machining centre axis of the paper, calibrated to Tables 1 and 2."""
+    """The horizontal machining centre axis of the paper, calibrated to Tables 1 and 2.
+
+    Fixed from the paper: the 60 Hz single-phase full-wave amplifier, the 4 ms
+    sampling of its experiments, 2.65 m/min per volt (sets ``Ktac``), a
+    ball-screw lead of 12.7 mm (0.5 in). Chosen for plausibility: a 230 V
+    line (325 V peak), the armature inductance including a smoothing choke.
+    Fitted (``scripts/calibrate_paper_preset.py``, differential evolution within
+    the plausible ranges of ``calibration-notes.md``) so that the paper's two
+    experiments, identified as the paper does, give the poles of its Tables 1
+    and 2 and the pattern of its order tests.
+    """
     p = DriveParams(
         line_voltage=325.0,
-        R=0.5,
-        La=0.01,
-        Kt=0.7,
-        Kb=0.7,
-        M1=0.06 / (0.0127 / (2 * math.pi)) ** 2,
-        M2=2000.0,
-        K=1.5e8,
-        c2=14000.0,
-        Kv=100.0,
-        tau1=0.03,
-        tau3=0.05,
-        tau4=0.006,
+        R=0.9856,
+        La=0.02575,
+        Kt=0.752,
+        Kb=0.752,
+        M1=0.0384 / (0.0127 / (2 * math.pi)) ** 2,  # J = 0.0384 kg m^2 at the motor
+        M2=684.1,
+        K=50060000.0,
+        c2=7.074,
+        Fc=389.7,
+        Fs=389.7,
+        Kv=107.8,
+        tau1=0.05011,
+        tau2=2.392,
+        tau3=0.03979,
+        tau4=0.004715,
     )
     return p.replace(Ktac=ktac_for_speed(p, PAPER_SPEED_PER_VOLT))

@@ -32,7 +32,15 @@ UNITS: dict[str, str] = {
 
 #: the columns ``feeddrive simulate`` writes (a contract of the CLI)
 CONTRACT_COLUMNS: tuple[str, ...] = (
-    "t", "vrv", "fl", "x_p", "v_p", "theta_m", "omega_m", "i_a", "v_a",
+    "t",
+    "vrv",
+    "fl",
+    "x_p",
+    "v_p",
+    "theta_m",
+    "omega_m",
+    "i_a",
+    "v_a",
 )
 
 
@@ -76,7 +84,9 @@ class SimRecord:
         try:
             return self.columns[name]
         except KeyError:
-            raise KeyError(f"no column {name!r}; the record has t, {', '.join(self.columns)}") from None
+            raise KeyError(
+                f"no column {name!r}; the record has t, {', '.join(self.columns)}"
+            ) from None
 
     def __len__(self) -> int:
         return self.t.size

@@ -27,7 +27,8 @@ from feeddrive.sim.equations import (
     rhs,
     start_half_cycle,
 )
-from feeddrive.sim.kernel import _apply_crossings, _set_inputs
+from feeddrive.sim.kernel import apply_crossings
+from feeddrive.sim.kernel import set_inputs as _kernel_set_inputs
 
 __all__ = ["reference_simulate"]
 
@@ -55,7 +56,10 @@ def reference_simulate(
     """
     t_out = dt * np.arange(samples)
     t_end = float(t_out[-1])
-    sigs = [as_signal(v, name=n, dt=dt, t_end=t_end) for n, v in (("vrv", vrv), ("fl", fl), ("xr", None))]
+    sigs = [
+        as_signal(v, name=n, dt=dt, t_end=t_end)
+        for n, v in (("vrv", vrv), ("fl", fl), ("xr", None))
+    ]
     args = []
     for s in sigs:
         args += [s.t, s.v, float(s.tail_slope)]
@@ -69,12 +73,12 @@ def reference_simulate(
     breaks = np.unique(np.concatenate([s.t for s in sigs]))
 
     def set_inputs(t: float, left: bool = False) -> None:
-        _set_inputs(t, *args, u0, u1, left)
+        _kernel_set_inputs(t, *args, u0, u1, left)
 
     set_inputs(0.0, left=True)
     events(0.0, x, mode, p, opts, u0, u1, g0)
     set_inputs(0.0)
-    _apply_crossings(0.0, x, mode, p, opts, u0, u1, g0, g1)
+    apply_crossings(0.0, x, mode, p, opts, u0, u1, g0, g1)
 
     def f(t: float, y: np.ndarray) -> np.ndarray:
         dy = np.empty(N_STATES)
@@ -107,16 +111,25 @@ def reference_simulate(
             t_next = min(t_next, float(nb[0]))
         if scr:
             t_next = min(t_next, float(half_cycle_end(mode, p, opts)))
-        active = [evs[j] for j in range(N_EVENTS) if not np.isnan(_event_values(t, x, mode, p, opts, u0, u1)[j])]
-        sol = solve_ivp(f, (t, t_next), x, method=method, rtol=rtol, atol=ATOL,
-                        events=active or None, dense_output=True, max_step=max_step)
-        hit = None
-        t_stop = float(sol.t[-1])
-        if sol.status == 1:
-            for ev, te in zip(active, sol.t_events, strict=True):
-                if te.size and (hit is None or te[0] < t_stop_ev):
-                    hit, t_stop_ev = evs.index(ev), float(te[0])
-            t_stop = t_stop_ev
+        events(t, x, mode, p, opts, u0, u1, g0)
+        active = [j for j in range(N_EVENTS) if not np.isnan(g0[j])]
+        sol = solve_ivp(
+            f,
+            (t, t_next),
+            x,
+            method=method,
+            rtol=rtol,
+            atol=ATOL,
+            events=[evs[j] for j in active] or None,
+            dense_output=True,
+            max_step=max_step,
+        )
+        hit, t_stop = None, float(sol.t[-1])
+        if sol.status == 1:  # a terminal event: the earliest one
+            found = [
+                (float(te[0]), j) for j, te in zip(active, sol.t_events, strict=True) if te.size
+            ]
+            t_stop, hit = min(found)
         while io < samples and t_out[io] <= t_stop:
             y = sol.sol(t_out[io])
             out[io] = y[3], y[4], y[1], y[0]
@@ -126,18 +139,12 @@ def reference_simulate(
         if hit is not None:
             apply_event(hit, t, x, mode, p, opts, u0, u1)
             # a firing point already passed fires at once (level-triggered, as in the kernel)
-            _apply_crossings(t, x, mode, p, opts, u0, u1, np.full(N_EVENTS, np.nan), g1)
+            apply_crossings(t, x, mode, p, opts, u0, u1, np.full(N_EVENTS, np.nan), g1)
             continue
         # time event
         events(t, x, mode, p, opts, u0, u1, g0)
         if scr and t >= half_cycle_end(mode, p, opts) - 1e-15:
             start_half_cycle(mode)
         set_inputs(t)
-        _apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+        apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
     return {"t": t_out, "x_p": out[:, 0], "v_p": out[:, 1], "theta_m": out[:, 2], "i_a": out[:, 3]}
-
-
-def _event_values(t, x, mode, p, opts, u0, u1) -> np.ndarray:
-    g = np.empty(N_EVENTS)
-    events(t, x, mode, p, opts, u0, u1, g)
-    return g

@@ -1,0 +1,79 @@
+"""``feeddrive axis``: physical parameters of an axis from position and force traces."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from feeddrive.exceptions import DataError
+from feeddrive.greybox import PARAMETERS, UNITS, AxisParameters, identify_axis
+from feeddrive.io import read
+
+from ._app import app
+
+
+def parameter_table(result: AxisParameters) -> Table:
+    """The parameters, their standard errors and relative standard errors."""
+    table = Table(
+        title=f"Axis parameters (relative error {100 * result.relative_error:.2f} %, "
+        f"cond {result.condition_number:.3g})"
+    )
+    for name in ("parameter", "value", "std", "std %", "unit"):
+        table.add_column(name, justify="left" if name in ("parameter", "unit") else "right")
+    for name in PARAMETERS:
+        sd, rel = result.std[name], result.relative_std(name)
+        table.add_row(
+            name,
+            f"{getattr(result, name):.5g}",
+            "-" if sd is None else f"{sd:.3g}",
+            "-" if rel is None else f"{100 * rel:.2f}",
+            UNITS[name],
+        )
+    return table
+
+
+@app.command()
+def axis(
+    file: Annotated[Path, typer.Argument(help="Trace file (CSV, Parquet, MAT, HDF5, .dat).")],
+    position: Annotated[str, typer.Option("--position", help="Position column [m or rad].")],
+    force: Annotated[str, typer.Option("--force", help="Force column (times --force-gain).")],
+    force_gain: Annotated[
+        float, typer.Option("--force-gain", help="Gain from the force column to N, e.g. N/V.")
+    ] = 1.0,
+    time: Annotated[
+        str | None, typer.Option("--time", help="Time column (default: 't' or 'time').")
+    ] = None,
+    dt: Annotated[float | None, typer.Option("--dt", help="Sampling interval [s].")] = None,
+    cutoff: Annotated[
+        float | None, typer.Option("--cutoff", help="Position filter cut-off [Hz] (fs/10).")
+    ] = None,
+    asymmetric: Annotated[
+        bool, typer.Option("--asymmetric", help="Estimate the Coulomb asymmetry (needs rests).")
+    ] = False,
+    json_out: Annotated[
+        Path | None,
+        typer.Option("--json", help="Also write the result as JSON here ('-': stdout)."),
+    ] = None,
+) -> None:
+    """Estimate mass, viscous and Coulomb friction and offset by the inverse dynamic model."""
+    data = read(file, input=force, output=position, time=time, dt=dt)
+    if isinstance(data, list):
+        raise DataError(f"{file}: holds {len(data)} experiments; axis reads files of one")
+    data = replace(data, u=data.u * force_gain, input_unit="N")
+    err = Console(stderr=True)
+    err.print(f"axis: {len(data)} samples, dt = {data.dt:g} s, force gain {force_gain:g}")
+    result = identify_axis(data, cutoff_hz=cutoff, asymmetric=asymmetric)
+    text = json.dumps(result.to_dict(), indent=2, allow_nan=False)
+    if json_out is not None and str(json_out) == "-":
+        typer.echo(text)
+        return
+    Console().print(parameter_table(result))
+    if json_out is not None:
+        json_out.write_text(text + "\n")
+        err.print(f"wrote {json_out}")

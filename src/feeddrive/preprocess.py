@@ -1,0 +1,305 @@
+"""Preprocessing of measured records: trends, windows, decimation, derivatives, merging.
+
+Every function takes an :class:`~feeddrive.IOData` and returns a new one.
+What :func:`detrend` removes is remembered in the record's ``trend`` (a
+:class:`Trend`), so a model identified on the detrended record is used on raw
+signals as ``trend.output(model.simulate(trend.input(u_raw, t)), t)``.
+
+:func:`merge` joins experiments into one record with ``segments``: the
+estimators of :mod:`feeddrive.ident` build no regressor across a boundary.
+:func:`check_feedback` warns when the input looks correlated with past output
+noise (closed-loop data, where least squares is biased) and points to the
+instrumental-variable estimator :class:`feeddrive.ident.iv.IV`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+import scipy.signal
+
+from feeddrive.data import IOData
+from feeddrive.exceptions import DataError, ParameterError
+
+__all__ = [
+    "Trend",
+    "detrend",
+    "window",
+    "decimate",
+    "differentiate",
+    "merge",
+    "FeedbackTest",
+    "FeedbackWarning",
+    "check_feedback",
+]
+
+#: SI unit of the time derivative of a signal in that unit.
+_DERIVATIVE_UNITS = {"m": "m/s", "m/s": "m/s^2", "rad": "rad/s", "rad/s": "rad/s^2", "": ""}
+
+
+class FeedbackWarning(UserWarning):
+    """The record looks closed-loop: least squares (ARX) will be biased."""
+
+
+@dataclass(frozen=True)
+class Trend:
+    """Offsets and linear trends removed: x_raw(t) = x(t) + offset + slope (t - t_ref).
+
+    Attributes
+    ----------
+    u_offset, y_offset : float or ndarray
+        Removed offsets of the input(s) and the output [their units].
+    u_slope, y_slope : float or ndarray
+        Removed slopes [unit/s].
+    t_ref : float
+        Time where the trends are zero [s].
+    """
+
+    u_offset: float | np.ndarray = 0.0
+    u_slope: float | np.ndarray = 0.0
+    y_offset: float = 0.0
+    y_slope: float = 0.0
+    t_ref: float = 0.0
+
+    def input(self, u_raw: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The raw input ``u_raw`` at times ``t`` [s] with the trend removed (model input)."""
+        dt = np.asarray(t, dtype=float) - self.t_ref
+        return np.asarray(u_raw) - self.u_offset - np.multiply.outer(dt, self.u_slope).squeeze()
+
+    def output(self, y: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """A model output ``y`` at times ``t`` [s] with the trend restored (raw output)."""
+        return (
+            np.asarray(y) + self.y_offset + self.y_slope * (np.asarray(t, dtype=float) - self.t_ref)
+        )
+
+    def __add__(self, other: Trend) -> Trend:
+        """The trend ``self`` followed by ``other`` (removed after it), as one trend."""
+        shift = other.t_ref - self.t_ref
+        return Trend(
+            u_offset=np.add(self.u_offset, other.u_offset) + np.multiply(self.u_slope, shift),
+            u_slope=np.add(self.u_slope, other.u_slope),
+            y_offset=self.y_offset + other.y_offset + self.y_slope * shift,
+            y_slope=self.y_slope + other.y_slope,
+            t_ref=other.t_ref,
+        )
+
+
+def detrend(data: IOData, kind: Literal["mean", "linear"] = "mean") -> IOData:
+    """Remove the mean (``"mean"``) or the least-squares line (``"linear"``) of u and y.
+
+    Each experiment of a merged record keeps one common trend (fitted over all
+    its samples). The removed trend is added to ``data.trend``.
+
+    Raises
+    ------
+    ParameterError
+        If ``kind`` is neither ``"mean"`` nor ``"linear"``.
+    """
+    if kind not in ("mean", "linear"):
+        raise ParameterError(f"kind == {kind!r}, must be 'mean' or 'linear'")
+    t = data.t
+    t_ref = float(t.mean())
+    x = t - t_ref
+    basis = np.column_stack((np.ones_like(x), x)) if kind == "linear" else np.ones((x.size, 1))
+    q, r = np.linalg.qr(basis)
+    signals = np.column_stack((data.u, data.y))
+    coef = np.linalg.solve(r, q.T @ signals)
+    removed = basis @ coef
+    slope = coef[1] if kind == "linear" else np.zeros(signals.shape[1])
+    nu = data.n_inputs
+    trend = Trend(
+        u_offset=coef[0, :nu] if nu > 1 else float(coef[0, 0]),
+        u_slope=slope[:nu] if nu > 1 else float(slope[0]),
+        y_offset=float(coef[0, -1]),
+        y_slope=float(slope[-1]),
+        t_ref=t_ref,
+    )
+    out = signals - removed
+    u = out[:, :nu] if nu > 1 else out[:, 0]
+    total = trend if data.trend is None else data.trend + trend
+    return replace(data, u=u, y=out[:, -1], trend=total)
+
+
+def window(data: IOData, start: float | None = None, stop: float | None = None) -> IOData:
+    """The samples with ``start <= t < stop`` [s] (``None``: from the first / to the last)."""
+    t = data.t
+    lo = 0 if start is None else int(np.searchsorted(t, start - 1e-9 * data.dt))
+    hi = len(data) if stop is None else int(np.searchsorted(t, stop - 1e-9 * data.dt))
+    if hi <= lo:
+        raise DataError(
+            f"window [{start}, {stop}) s holds no sample of the record ({t[0]:g} .. {t[-1]:g} s)"
+        )
+    return data[lo:hi]
+
+
+def decimate(data: IOData, factor: int) -> IOData:
+    """Keep every ``factor``-th sample after an anti-alias filter (scipy.signal.decimate).
+
+    The filter is scipy's order-8 Chebyshev type I low-pass at 0.8 of the new
+    Nyquist frequency, run forward and backward (no phase shift). Each
+    experiment of a merged record is decimated on its own.
+
+    Raises
+    ------
+    ParameterError
+        If ``factor`` is not an integer >= 1.
+    DataError
+        If an experiment is too short for the filter (27 samples or fewer).
+    """
+    if isinstance(factor, bool) or not isinstance(factor, int | np.integer) or factor < 1:
+        raise ParameterError(f"factor == {factor!r}, must be an integer >= 1")
+    if factor == 1:
+        return data
+    parts = []
+    for part in data.experiments():
+        if len(part) <= 27:
+            raise DataError(
+                f"an experiment of {len(part)} samples is too short to decimate (needs > 27)"
+            )
+        parts.append(
+            replace(
+                part,
+                u=scipy.signal.decimate(part.u, int(factor), axis=0, zero_phase=True),
+                y=scipy.signal.decimate(part.y, int(factor), zero_phase=True),
+                dt=part.dt * factor,
+            )
+        )
+    return merge(parts) if len(parts) > 1 else parts[0]
+
+
+def differentiate(data: IOData, signal: Literal["output", "input"] = "output") -> IOData:
+    """Replace a position by its velocity (or a velocity by its acceleration).
+
+    Central differences inside, one-sided at the ends (numpy.gradient), per
+    experiment. The name becomes ``d<name>/dt`` and the unit its derivative
+    (m -> m/s, rad -> rad/s). Differencing amplifies noise: decimate or
+    low-pass the record first where it is noisy.
+    """
+    if signal not in ("output", "input"):
+        raise ParameterError(f"signal == {signal!r}, must be 'output' or 'input'")
+    unit = data.output_unit if signal == "output" else data.input_unit
+    if unit not in _DERIVATIVE_UNITS:
+        raise DataError(f"cannot differentiate a signal in {unit!r}: only m, m/s, rad, rad/s")
+    parts = []
+    for part in data.experiments():
+        if len(part) < 2:
+            raise DataError("an experiment of 1 sample cannot be differentiated")
+        if signal == "output":
+            parts.append(replace(part, y=np.gradient(part.y, part.dt)))
+        else:
+            parts.append(replace(part, u=np.gradient(part.u, part.dt, axis=0)))
+    out = merge(parts) if len(parts) > 1 else parts[0]
+    if signal == "output":
+        return replace(
+            out, output_name=f"d{data.output_name}/dt", output_unit=_DERIVATIVE_UNITS[unit]
+        )
+    return replace(out, input_name=f"d{data.input_name}/dt", input_unit=_DERIVATIVE_UNITS[unit])
+
+
+def merge(records: Sequence[IOData]) -> IOData:
+    """Join experiments end to end into one record whose ``segments`` mark the boundaries.
+
+    Raises
+    ------
+    DataError
+        If there is no record, or the records differ in sampling interval,
+        signal names, units or number of inputs.
+    """
+    records = list(records)
+    if not records:
+        raise DataError("merge needs at least one record")
+    first = records[0]
+    for i, rec in enumerate(records[1:], start=1):
+        if not np.isclose(rec.dt, first.dt, rtol=1e-9):
+            raise DataError(f"record {i} has dt == {rec.dt:g} s, record 0 {first.dt:g} s")
+        for attr in ("input_name", "output_name", "input_unit", "output_unit", "n_inputs"):
+            if getattr(rec, attr) != getattr(first, attr):
+                raise DataError(
+                    f"record {i} has {attr} == {getattr(rec, attr)!r}, "
+                    f"record 0 {getattr(first, attr)!r}"
+                )
+    edges = np.cumsum([len(r) for r in records])
+    segments = [int(e) for e in edges[:-1]]
+    for rec, start in zip(records[1:], edges[:-1], strict=True):
+        segments.extend(int(start) + s for s in rec.segments)
+    segments.extend(first.segments)
+    return replace(
+        first,
+        u=np.concatenate([r.u for r in records]),
+        y=np.concatenate([r.y for r in records]),
+        segments=tuple(sorted(segments)),
+    )
+
+
+@dataclass(frozen=True)
+class FeedbackTest:
+    """Correlation of the input with past residuals of an ARX model.
+
+    Attributes
+    ----------
+    correlation : ndarray
+        Normalised cross-correlation r(tau) of u(k) with e(k - tau), tau = 1 .. max_lag.
+    threshold : float
+        |r| above which a lag counts as correlated (two-sided, level ``alpha``).
+    lag : int
+        The lag of the largest |r| [samples].
+    closed_loop : bool
+        Whether some |r(tau)| exceeds the threshold.
+    """
+
+    correlation: np.ndarray
+    threshold: float
+    lag: int
+    closed_loop: bool
+
+
+def check_feedback(
+    data: IOData, order: int = 2, delay: int = 1, max_lag: int = 25, alpha: float = 0.01
+) -> FeedbackTest:
+    """Test whether the input depends on past output noise; warn if it does.
+
+    An ARX model of ``order`` and ``delay`` (b_0 .. b_{delay-1} zero) gives
+    residuals e. In open loop the input is independent of them, so
+    r(tau) = corr(u(k), e(k - tau)) for tau >= 1 stays within
+    +- z_{1-alpha/2} / sqrt(N). A feedback controller feeds past noise back into
+    the input, and least squares is then biased.
+
+    Warns
+    -----
+    FeedbackWarning
+        If some |r(tau)| exceeds the threshold; it names the instrumental-variable
+        estimator :class:`feeddrive.ident.iv.IV`.
+    """
+    from scipy.stats import norm
+
+    from feeddrive.ident import ARX
+
+    if data.n_inputs != 1:
+        raise DataError(f"check_feedback takes one input, the data has {data.n_inputs}")
+    est = ARX(order=order, delay=delay, initial="skip").fit(data)
+    k0 = max(order, delay)
+    e = (data.y - est.model_.predict(data))[k0:]
+    u = data.u[k0:] - data.u[k0:].mean()
+    e = e - e.mean()
+    n = e.size
+    scale = np.sqrt((u @ u) * (e @ e))
+    if n <= max_lag + 1 or scale == 0.0:
+        raise DataError(f"{n} residuals are too few (or constant) to test {max_lag} lags")
+    r = np.array([u[tau:] @ e[:-tau] for tau in range(1, max_lag + 1)]) / scale
+    threshold = float(norm.ppf(1.0 - alpha / 2.0) / np.sqrt(n))
+    lag = int(np.argmax(np.abs(r))) + 1
+    closed = bool(np.abs(r[lag - 1]) > threshold)
+    if closed:
+        warnings.warn(
+            f"the input {data.input_name!r} is correlated with past output noise "
+            f"(|r| = {abs(r[lag - 1]):.3f} at lag {lag} > {threshold:.3f}): the data look "
+            "closed-loop and least squares (ARX) is biased; use the instrumental-variable "
+            "estimator feeddrive.ident.iv.IV",
+            FeedbackWarning,
+            stacklevel=2,
+        )
+    return FeedbackTest(r, threshold, lag, closed)

@@ -1,0 +1,80 @@
+"""``feeddrive axis``: the JSON contract, the table, one-line errors with exit 1."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import scipy.io
+from typer.testing import CliRunner
+
+from feeddrive.cli import main
+from feeddrive.cli._app import app
+from shared_data import record
+
+KEYS = {"mass", "viscous", "coulomb", "coulomb_asymmetry", "offset", "relative_error", "std"}
+
+
+@pytest.fixture
+def trace(tmp_path: Path) -> Path:
+    """A synthetic axis: 50 kg, 120 N s/m, 8 N Coulomb, 1 N offset; drive voltage at 20 N/V."""
+    dt = 1e-3
+    t = dt * np.arange(10000)
+    w = 2 * np.pi * 0.5
+    v = 0.08 * np.sin(w * t)
+    acc = 0.08 * w * np.cos(w * t)
+    force = 50 * acc + 120 * v + 8 * np.sign(v) + 1.0
+    path = tmp_path / "axis.csv"
+    x_mm = 1e3 * (0.08 / w) * (1 - np.cos(w * t))
+    pd.DataFrame({"t [s]": t, "x [mm]": x_mm, "u [V]": force / 20.0}).to_csv(path, index=False)
+    return path
+
+
+def test_json_contract_and_table(trace: Path, tmp_path: Path) -> None:
+    out = tmp_path / "axis.json"
+    args = ["axis", str(trace), "--position", "x", "--force", "u", "--force-gain", "20"]
+    result = CliRunner().invoke(app, [*args, "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "mass" in result.stdout and "Axis parameters" in result.stdout
+    d = json.loads(out.read_text())
+    assert set(d) == KEYS
+    assert set(d["std"]) == KEYS - {"relative_error", "std"}
+    assert d["mass"] == pytest.approx(50, rel=0.01) and d["viscous"] == pytest.approx(120, rel=0.01)
+    assert d["coulomb"] == pytest.approx(8, rel=0.03) and d["offset"] == pytest.approx(1.0, abs=0.1)
+    assert d["coulomb_asymmetry"] == 0.0 and d["std"]["coulomb_asymmetry"] is None
+    stdout = CliRunner().invoke(app, [*args, "--json", "-"])
+    assert json.loads(stdout.stdout) == d
+
+
+def test_emps_through_the_cli(tmp_path: Path) -> None:
+    path = record("emps", "DATA_EMPS.mat")
+    gain = float(scipy.io.loadmat(path, variable_names=["gtau"])["gtau"].item())
+    args = ["axis", str(path), "--position", "qm", "--force", "vir", "--force-gain", str(gain)]
+    result = CliRunner().invoke(app, [*args, "--json", "-"])
+    assert result.exit_code == 0, result.output
+    d = json.loads(result.stdout)
+    assert d["mass"] == pytest.approx(95.1089, rel=0.01)
+    assert d["viscous"] == pytest.approx(203.5034, rel=0.01)
+    assert d["coulomb"] == pytest.approx(20.3935, rel=0.03)
+
+
+def test_errors_are_one_line_and_exit_1(
+    trace: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    monkeypatch.setattr(
+        sys, "argv", ["feeddrive", "axis", str(trace), "--position", "q", "--force", "u"]
+    )
+    with pytest.raises(SystemExit) as exc:
+        main()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 1 and len(err) == 1
+    assert err[0] == f"feeddrive: error: {trace}: no column 'q'; columns are 't', 'x', 'u'"
+
+
+def test_usage_error_exits_2(trace: Path) -> None:
+    result = CliRunner().invoke(app, ["axis", str(trace), "--position", "x"])
+    assert result.exit_code == 2

@@ -1,0 +1,50 @@
+"""A small seeded Monte Carlo of scripts/noise_monte_carlo.py: the properties, not the numbers.
+
+The docs table (docs/noise.md) comes from the same code with 100 runs.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_limits
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "noise_monte_carlo.py"
+RUNS = 20
+
+
+@pytest.fixture(scope="module")
+def summary():
+    spec = importlib.util.spec_from_file_location("noise_monte_carlo", SCRIPT)
+    mc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mc)
+    with threadpool_limits(limits=1):
+        return mc.summarize(mc.run(RUNS))
+
+
+@pytest.mark.parametrize("color", ["white", "colored"])
+@pytest.mark.parametrize("quantity", ["damping", "gain"])
+def test_ls_bias_grows_as_the_snr_falls(summary, color, quantity):
+    bias = [abs(summary.loc[(color, snr, "LS"), f"{quantity}_bias"]) for snr in (40.0, 30.0, 20.0)]
+    assert bias[0] < bias[1] < bias[2]
+    spread = summary.loc[(color, 20.0, "LS"), f"{quantity}_spread"]
+    assert bias[2] > 3 * spread  # at 20 dB the LS bias dominates its scatter
+
+
+@pytest.mark.parametrize("method", ["IV", "ARMAX", "OE"])
+@pytest.mark.parametrize("color", ["white", "colored"])
+@pytest.mark.parametrize("quantity", ["freq_hz", "damping", "gain"])
+def test_consistent_methods_keep_their_bias_within_their_spread(summary, method, color, quantity):
+    for snr in (40.0, 30.0, 20.0):
+        row = summary.loc[(color, snr, method)]
+        # the standard error of the mean of RUNS runs is spread/sqrt(RUNS): allow 2 spreads
+        assert abs(row[f"{quantity}_bias"]) <= 2 * row[f"{quantity}_spread"], (snr, row)
+
+
+def test_noise_aware_methods_beat_ls_at_20_db(summary):
+    for color in ("white", "colored"):
+        ls = abs(summary.loc[(color, 20.0, "LS"), "damping_bias"])
+        for method in ("IV", "ARMAX", "OE"):
+            assert abs(summary.loc[(color, 20.0, method), "damping_bias"]) < ls / 10
+    assert np.isfinite(summary.to_numpy()).all()

@@ -1,0 +1,218 @@
+"""The claims of the real-data page, on the measured records in ../shared/data.
+
+Reference values and where they come from:
+
+* EMPS (Janot, Gautier, Brunot, "Data Set and Reference Models of EMPS", 2019,
+  section 3.4, IDIM-LS on DATA_EMPS.mat): M = 95.1089 kg, Fv = 203.5034 N s/m,
+  Fc = 20.3935 N, offset = -3.1648 N; drive gain gtau = 35.15065 N/V (stored in
+  the file).
+* Dryer (Ljung, System Identification, PT326 example; DaISy description): a
+  transport delay of 3 samples at 0.08 s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import scipy.io
+
+from feeddrive import IOData, arx, estimate_delay
+from feeddrive.greybox import identify_axis
+from feeddrive.io import read
+from feeddrive.preprocess import decimate, detrend, differentiate
+from feeddrive.validate.compare import compare
+from shared_data import record
+
+EMPS_REFERENCE = {"mass": 95.1089, "viscous": 203.5034, "coulomb": 20.3935, "offset": -3.1648}
+#: Bench records: drop the first multisine period (transient), as the authors do.
+BENCH_PERIOD = 2500
+
+
+def _emps(name: str, input: str = "vir") -> IOData:
+    data = read(record("emps", name), input=input, output="qm", time="t")
+    assert isinstance(data, IOData)
+    return data
+
+
+@pytest.mark.parametrize(
+    ("folder", "name", "kwargs", "dt", "n", "units"),
+    [
+        (
+            "emps",
+            "DATA_EMPS.mat",
+            {"input": "vir", "output": "qm", "time": "t"},
+            1e-3,
+            24841,
+            ("", ""),
+        ),
+        (
+            "emps",
+            "DATA_EMPS_PULSES.mat",
+            {"input": "qg", "output": "qm", "time": "t", "units": {"qg": "m", "qm": "m"}},
+            1e-3,
+            24841,
+            ("m", "m"),
+        ),
+        (
+            "motor_bench_2inertia",
+            "MultisineTypeA.mat",
+            {
+                "input": "iq_adx",
+                "output": "theta_mx",
+                "time": "time",
+                "units": {"time": "us", "iq_adx": "A", "theta_mx": "rad"},
+            },
+            4e-4,
+            50000,
+            ("A", "rad"),
+        ),
+        (
+            "motor_bench_2inertia",
+            "MultisineTypeB.mat",
+            {"input": "iq_adx", "output": "theta_mx", "time": "time", "units": {"time": "us"}},
+            4e-4,
+            50000,
+            ("", ""),
+        ),
+        (
+            "coupled_electric_drives_prbs",
+            "drive.mat",
+            {"input": "u1", "output": "z1", "dt": 0.02},
+            0.02,
+            500,
+            ("", ""),
+        ),
+        (
+            "daisy_dryer",
+            "dryer.dat",
+            {"input": "1", "output": "2", "dt": 0.08, "units": {"1": "V", "2": "V"}},
+            0.08,
+            1000,
+            ("V", "V"),
+        ),
+        (
+            "daisy_robot_arm",
+            "robot_arm.dat",
+            {"input": "1", "output": "2", "dt": 1.0},
+            1.0,
+            1024,
+            ("", ""),
+        ),
+        (
+            "daisy_cd_player_arm",
+            "CD_player_arm.dat",
+            {"input": ["1", "2"], "output": "3", "dt": 1.0},
+            1.0,
+            2048,
+            (",", ""),
+        ),
+        (
+            "daisy_ballbeam",
+            "ballbeam.dat",
+            {"input": "1", "output": "2", "dt": 0.1},
+            0.1,
+            1000,
+            ("", ""),
+        ),
+        (
+            "daisy_winding",
+            "winding.dat",
+            {"input": ["1", "2", "3", "4", "5"], "output": "6", "dt": 0.1},
+            0.1,
+            2500,
+            (",,,,", ""),
+        ),
+        (
+            "daisy_flutter",
+            "flutter.dat",
+            {"input": "1", "output": "2", "dt": 1.0},
+            1.0,
+            1024,
+            ("", ""),
+        ),
+        (
+            "silverbox",
+            "SNLS80mV.csv",
+            {"input": "V1", "output": "V2", "dt": 2**14 / 1e7, "units": {"V1": "V", "V2": "V"}},
+            2**14 / 1e7,
+            131072,
+            ("V", "V"),
+        ),
+        (
+            "cascaded_tanks",
+            "dataBenchmark.csv",
+            {"input": "uEst", "output": "yEst", "dt": 4.0},
+            4.0,
+            1024,
+            ("", ""),
+        ),
+    ],
+)
+def test_each_record_loads_with_its_interval_length_and_units(
+    folder: str, name: str, kwargs: dict, dt: float, n: int, units: tuple[str, str]
+) -> None:
+    data = read(record(folder, name), **kwargs)
+    assert isinstance(data, IOData)
+    assert data.dt == pytest.approx(dt, rel=1e-6) and len(data) == n
+    assert (data.input_unit, data.output_unit) == units
+
+
+def test_emps_physical_parameters_match_the_published_reference() -> None:
+    path = record("emps", "DATA_EMPS.mat")
+    gain = float(scipy.io.loadmat(path, variable_names=["gtau"])["gtau"].item())
+    data = _emps("DATA_EMPS.mat")
+    res = identify_axis(replace(data, u=gain * data.u))
+    assert res.mass == pytest.approx(EMPS_REFERENCE["mass"], rel=0.01)
+    assert res.viscous == pytest.approx(EMPS_REFERENCE["viscous"], rel=0.01)
+    assert res.coulomb == pytest.approx(EMPS_REFERENCE["coulomb"], rel=0.03)
+    assert res.offset == pytest.approx(EMPS_REFERENCE["offset"], rel=0.05)
+    assert res.relative_error < 0.06  # published: 4.08 %
+    assert res.condition_number == pytest.approx(25.99, rel=0.01)
+
+
+def test_emps_linear_model_from_reference_to_position_on_the_pulse_record() -> None:
+    est, val = _emps("DATA_EMPS.mat", "qg"), _emps("DATA_EMPS_PULSES.mat", "qg")
+    model = arx(est, order=2, delay=1)
+    fit = compare(model, val).fit_percent
+    assert fit > 99.8  # measured: 99.89 %
+
+
+def _light_modes(roots: np.ndarray, dt: float) -> list[float]:
+    """Natural frequencies [Hz] of the complex roots with damping below 0.1, s = ln(z)/dt."""
+    s = np.log(roots[np.imag(roots) > 0].astype(complex)) / dt
+    return sorted(abs(x) / (2 * np.pi) for x in s if abs(x.real) < 0.1 * abs(x))
+
+
+def _bench_frequencies(name: str) -> tuple[float, float]:
+    """(anti-resonance, resonance) [Hz] of current -> motor speed, ARX(5) at 625 Hz."""
+    data = read(
+        record("motor_bench_2inertia", name),
+        input="iq_adx",
+        output="theta_mx",
+        time="time",
+        units={"time": "us", "iq_adx": "A", "theta_mx": "rad"},
+    )
+    speed = decimate(detrend(differentiate(data[BENCH_PERIOD:])), 4)
+    model = arx(speed, order=5, delay=1)
+    poles, zeros = _light_modes(model.poles, speed.dt), _light_modes(model.zeros, speed.dt)
+    assert len(poles) == 1 and len(zeros) == 1, (poles, zeros)
+    return zeros[0], poles[0]
+
+
+def test_two_inertia_bench_resonance_is_consistent_across_both_multisines() -> None:
+    anti_a, res_a = _bench_frequencies("MultisineTypeA.mat")
+    anti_b, res_b = _bench_frequencies("MultisineTypeB.mat")
+    assert 70 < res_a < 82 and 48 < anti_a < 60  # measured 76.2 Hz and 54.2 Hz
+    assert res_b == pytest.approx(res_a, rel=0.01)
+    assert anti_b == pytest.approx(anti_a, rel=0.01)
+
+
+def test_dryer_delay_is_three_samples() -> None:
+    dryer = detrend(read(record("daisy_dryer", "dryer.dat"), input="1", output="2", dt=0.08))
+    h = arx(dryer, order=10, delay=0).impulse(30)
+    dominant = int(np.flatnonzero(np.abs(h) > 0.1 * np.abs(h).max())[0])
+    assert dominant == 3
+    # The F-test of estimate_delay finds b_2 small (4 % of the peak) but significant.
+    assert estimate_delay(dryer, order=4) == 2
