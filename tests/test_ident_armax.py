@@ -101,7 +101,7 @@ def test_dds_sequence_stops_at_the_adequate_order(poles, expected):
     seq = dds_sequence(y, dt=0.01, max_n=3)
     assert seq.adequate_n == expected, seq.table
     assert seq.table.loc[expected, "f_pvalue"] >= 0.05
-    assert seq.table.loc[1:expected - 1, "f_pvalue"].lt(0.05).all()
+    assert seq.table.loc[1 : expected - 1, "f_pvalue"].lt(0.05).all()
     assert seq.adequate.order == 2 * expected
 
 
@@ -114,10 +114,8 @@ def test_scan_and_cli_report_the_noise_polynomial(tmp_path):
     path = tmp_path / "rec.csv"
     data.to_frame().to_csv(path, index=False)
     out = tmp_path / "scan.json"
-    res = CliRunner().invoke(app, [
-        "identify", str(path), "--input", "u", "--output", "y", "--dt", "0.01",
-        "--orders", "2-3", "--method", "armax", "--json", str(out),
-    ])
+    args = "--input u --output y --dt 0.01 --orders 2-3 --method armax".split()
+    res = CliRunner().invoke(app, ["identify", str(path), *args, "--json", str(out)])
     assert res.exit_code == 0, res.output
     payload = json.loads(out.read_text())
     assert payload["method"] == "armax"

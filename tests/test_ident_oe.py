@@ -46,9 +46,14 @@ def test_an_unstable_ls_start_is_reflected_with_a_warning():
     rng = np.random.default_rng(1)
     u = rng.standard_normal(200)
     y = 1.02 ** np.arange(200) + 0.01 * u  # grows: the LS model of order 1 is unstable
-    with pytest.warns(RuntimeWarning, match="reflected"):
+    # the data grow, so the best fit lies outside the stability region: both say so
+    with (
+        pytest.warns(RuntimeWarning, match="reflected"),
+        pytest.warns(ConvergenceWarning, match="leave the stability region"),
+    ):
         fit = OutputError(order=1, delay=1).fit(IOData(u, y, dt=0.01))
     assert np.abs(fit.start_.poles).max() < 1 and np.abs(fit.model_.poles).max() < 1
+    assert not fit.converged_ and fit.response_error_ <= fit.start_response_error_
 
 
 def test_a_given_start_must_be_stable_and_match():
@@ -76,10 +81,8 @@ def test_cli_identify_methods_keep_the_json_contract(tmp_path, method):
     path = tmp_path / "rec.csv"
     record(20.0, n=1500).to_frame().to_csv(path, index=False)
     out = tmp_path / "scan.json"
-    res = CliRunner().invoke(app, [
-        "identify", str(path), "--input", "u", "--output", "y", "--dt", "0.01",
-        "--orders", "2", "--method", method, "--json", str(out),
-    ])
+    args = f"--input u --output y --dt 0.01 --orders 2 --method {method}".split()
+    res = CliRunner().invoke(app, ["identify", str(path), *args, "--json", str(out)])
     assert res.exit_code == 0, res.output
     d = json.loads(out.read_text())
     assert d["method"] == method and d["recommended_order"] == 2

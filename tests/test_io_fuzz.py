@@ -22,7 +22,7 @@ from feeddrive import DataError, IOData
 from feeddrive.io import read
 
 SUFFIXES = (".csv", ".tsv", ".dat", ".txt", ".parquet", ".mat", ".h5", "")
-FUZZ = settings(max_examples=40, deadline=None)
+FUZZ = settings(max_examples=100, deadline=None)
 
 
 @pytest.fixture(scope="module")

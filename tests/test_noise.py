@@ -62,10 +62,8 @@ def test_bad_input():
 
 def _simulate(tmp_path, name, *extra):
     out = tmp_path / name
-    res = CliRunner().invoke(app, [
-        "simulate", "--signal", "prbs", "--amplitude", "1", "--samples", "400", "--seed", "7",
-        "--out", str(out), *extra,
-    ])
+    args = "simulate --signal prbs --amplitude 1 --samples 400 --seed 7".split()
+    res = CliRunner().invoke(app, [*args, "--out", str(out), *extra])
     assert res.exit_code == 0, res.output
     return pd.read_csv(out)
 

@@ -1,8 +1,4 @@
-"""The paper preset: steady state, thrust, hardware plausibility and the identified poles.
-
-The pole tolerances are the ones this preset reaches (docs/simulator.md states
-them against the simulator issue's targets, and why).
-"""
+"""The paper preset: steady state, thrust, hardware plausibility and the identified poles."""
 
 import numpy as np
 import pytest
@@ -15,10 +11,9 @@ from feeddrive.sim import FeedDrive
 
 M_PER_MIN = 1.0 / 60.0
 
-# the simulator issue's targets; the Table 1 real pole is the one this preset
-# misses (reached: 0.127; target 0.08): docs/simulator.md explains why
+# the simulator issue's targets (reached: 0.014, 0.071 and 0.028)
 T1_RESONANCE_TOL = 0.02
-T1_POLE_TOL = 0.14
+T1_POLE_TOL = 0.08
 T2_POLE_TOL = 0.03
 
 

@@ -13,7 +13,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from feeddrive import io
+from feeddrive import io as fio
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError
 from feeddrive.ident import OrderScan, order_scan
@@ -35,11 +35,11 @@ class Method(StrEnum):
 
 
 def read_frame(path: Path) -> pd.DataFrame:
-    """Read a CSV or Parquet table (by suffix) into a DataFrame in SI (:func:`io.read_frame`)."""
+    """Read a CSV or Parquet table (by suffix) into a DataFrame in SI, by feeddrive.io."""
     suffix = path.suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
         raise DataError(f"{path}: unknown suffix {suffix!r}, give a .csv or .parquet file")
-    return io.read_frame(path)
+    return fio.read_frame(path)
 
 
 def parse_orders(text: str) -> range:

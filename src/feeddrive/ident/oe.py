@@ -14,10 +14,11 @@ Levenberg-Marquardt iteration with three guarantees:
   LS start has its poles reflected into the unit circle first, with a
   warning);
 
-and it stops with a reason: the relative decrease or the step fell below
-``tol`` (converged), no stable decreasing step exists (a minimum, possibly
-on the stability boundary), or ``max_iter`` was reached (ConvergenceWarning,
-the best model so far is returned).
+and it stops with a reason: the relative decrease or the size of a lightly
+damped (near Gauss-Newton) step fell below ``tol`` (converged), no stable
+decreasing step exists (a minimum, possibly on the stability boundary), or
+``max_iter`` was reached (ConvergenceWarning, the best model so far is
+returned).
 
 The Jacobian is analytic: d yhat/d a_i = -yhat(k-i)/A, d yhat/d b_i = u(k-i)/A.
 Each step solves the damped problem [J; sqrt(mu) D] delta = [r; 0] by SVD
@@ -52,6 +53,9 @@ __all__ = ["OutputError"]
 
 #: Levenberg-Marquardt damping: start, growth on rejection, shrink on acceptance, give-up level.
 MU_START, MU_UP, MU_DOWN, MU_MAX = 1e-3, 10.0, 0.3, 1e12
+#: A small decrease or step stops the iteration only at damping up to this level: a
+#: step shrunk by heavy damping is small because of the damping, not the minimum.
+MU_GAUSS_NEWTON = 1.0
 
 
 def _theta(model: PulseTransferFunction, layout: Layout) -> np.ndarray:
@@ -210,11 +214,12 @@ class OutputError(Estimator):
                 if cost_new < cost:
                     decrease = (cost - cost_new) / cost
                     small_step = relative_change(trial, theta) <= tol
+                    gauss_newton = mu <= MU_GAUSS_NEWTON  # not a step shrunk by damping
                     theta, r, a, yhat, cost = trial, r_new, a_new, yhat_new, cost_new
                     history.append(cost)
                     it += 1
                     mu = max(mu * MU_DOWN, 1e-12)
-                    if decrease <= tol or small_step:
+                    if gauss_newton and (decrease <= tol or small_step):
                         what = "response error" if decrease <= tol else "step"
                         reason = f"converged: relative {what} change below tol {tol:g}"
                         converged = True

@@ -165,7 +165,10 @@ def read(
     return records if experiment is not None or len(records) > 1 else records[0]
 
 
-def _converted(table: Table, column: str, values: np.ndarray, units: Mapping[str, str]):
+def _converted(
+    table: Table, column: str, values: np.ndarray, units: Mapping[str, str]
+) -> tuple[np.ndarray, str, str]:
+    """(samples in SI, SI unit, unit of the file) of ``column``."""
     name = table.resolve(column)
     unit = units.get(column, units.get(name, table.units.get(name, "")))
     try:
@@ -187,7 +190,18 @@ def _time_column(table: Table, inputs: list[str], time: str | None) -> str:
     raise DataError(f"{table.path}: no time column ('t' or 'time'); give time=COLUMN or dt=SECONDS")
 
 
-def _records(table, inputs, output, time, dt, units, experiment, resample, rtol):
+def _records(
+    table: Table,
+    inputs: list[str],
+    output: str,
+    time: str | None,
+    dt: float | None,
+    units: Mapping[str, str],
+    experiment: str | None,
+    resample: str | None,
+    rtol: float,
+) -> list[IOData]:
+    """The records of one table, one per experiment."""
     wanted = [*inputs, output]
     tcol = None if dt is not None and resample is None else _time_column(table, inputs, time)
     extra = [c for c in (tcol, experiment) if c is not None]
@@ -215,9 +229,10 @@ def _records(table, inputs, output, time, dt, units, experiment, resample, rtol)
     out = []
     for part in parts:
         cols = {c: v[0][part] for c, v in converted.items()}
-        step, t0 = dt, 0.0
-        if t is not None:
+        if t is not None and tcol is not None:
             step, t0, cols = _timebase(table, tcol, t[part], cols, dt, resample, rtol)
+        else:  # no time column is read only when dt is given
+            step, t0 = float(dt or 0.0), 0.0
         u = cols[inputs[0]] if len(inputs) == 1 else np.column_stack([cols[c] for c in inputs])
         names = [table.resolve(c) for c in inputs]
         try:
@@ -239,7 +254,15 @@ def _records(table, inputs, output, time, dt, units, experiment, resample, rtol)
     return out
 
 
-def _timebase(table, tcol, t, cols, dt, resample, rtol):
+def _timebase(
+    table: Table,
+    tcol: str,
+    t: np.ndarray,
+    cols: dict[str, np.ndarray],
+    dt: float | None,
+    resample: str | None,
+    rtol: float,
+) -> tuple[float, float, dict[str, np.ndarray]]:
     """(dt, t0, columns) on a uniform time base: checked, or resampled onto one."""
     if resample is None:
         try:

@@ -12,6 +12,7 @@ experiment; otherwise every group that holds them is one (in file order).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -160,7 +161,9 @@ def _hdf5_tables(path: Path, f: Any) -> list[Table]:
     return tables
 
 
-def _hdf5_loader(path: Path, label: str, header_of: dict[str, str]):
+def _hdf5_loader(
+    path: Path, label: str, header_of: dict[str, str]
+) -> Callable[[list[str]], dict[str, np.ndarray]]:
     import h5py
 
     def load(wanted: list[str]) -> dict[str, np.ndarray]:

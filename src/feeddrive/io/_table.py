@@ -70,7 +70,7 @@ class Table:
     path: Path
     names: tuple[str, ...]
     units: Mapping[str, str]
-    loader: Callable[[Sequence[str]], dict[str, np.ndarray]] = field(repr=False)
+    loader: Callable[[list[str]], dict[str, np.ndarray]] = field(repr=False)
     label: str = ""
     timestamps: Mapping[str, str] = field(default_factory=dict)
     decimal: str = "."

@@ -47,9 +47,10 @@ def _decode(path: Path, raw: bytes) -> str:
     if b"\x00" in raw:
         raise DataError(f"{path}: the file holds binary data (NUL bytes), not text")
     try:
-        return raw.decode("utf-8-sig")
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
-        return raw.decode("latin-1")
+        text = raw.decode("latin-1")
+    return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
 def _split(line: str, sep: str | None) -> list[str]:
@@ -71,7 +72,7 @@ def _is_number(cell: str) -> bool:
 def read_text(path: Path, raw: bytes) -> Table:
     """Parse a text trace into a :class:`Table` (TwinCAT export or plain table)."""
     text = _decode(path, raw)
-    lines = [line.rstrip("\r") for line in text.split("\n") if line.strip()]
+    lines = [line for line in text.split("\n") if line.strip()]
     if not lines:
         raise DataError(f"{path}: the file holds no line of text")
     head = lines[:SNIFF_LINES]

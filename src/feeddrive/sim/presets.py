@@ -45,20 +45,20 @@ def paper_params() -> DriveParams:
     """
     p = DriveParams(
         line_voltage=325.0,
-        R=0.9856,
-        La=0.02575,
-        Kt=0.752,
-        Kb=0.752,
-        M1=0.0384 / (0.0127 / (2 * math.pi)) ** 2,  # J = 0.0384 kg m^2 at the motor
-        M2=684.1,
-        K=50060000.0,
-        c2=7.074,
-        Fc=389.7,
-        Fs=389.7,
-        Kv=107.8,
-        tau1=0.05011,
-        tau2=2.392,
-        tau3=0.03979,
-        tau4=0.004715,
+        R=0.9746,
+        La=0.0253,
+        Kt=0.6701,
+        Kb=0.6701,
+        M1=0.02429 / (0.0127 / (2 * math.pi)) ** 2,  # J = 0.02429 kg m^2 at the motor
+        M2=804.4,
+        K=54410000.0,
+        c2=1.433,
+        Fc=316.5,
+        Fs=316.5,
+        Kv=106.5,
+        tau1=0.0515,
+        tau2=2.541,
+        tau3=0.03549,
+        tau4=0.005622,
     )
     return p.replace(Ktac=ktac_for_speed(p, PAPER_SPEED_PER_VOLT))
