@@ -55,7 +55,7 @@ from feeddrive.sim import FeedDrive  # noqa: E402
 #: The experiment: sampling interval [s], samples, PRBS amplitude [V] and bit time [s].
 DT, SAMPLES, AMPLITUDE, BIT_TIME = 0.004, 1000, 1.0, 0.004
 #: The model fitted by every method: order and input delay [samples].
-ORDER, DELAY = 4, 1
+ORDER, DELAY = 5, 1
 SNRS_DB = (40.0, 30.0, 20.0)
 COLORS = ("white", "colored")
 METHODS = {"LS": ARX, "IV": IV, "ARMAX": ARMAX, "OE": OutputError}

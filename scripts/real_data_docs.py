@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 import scipy.io  # noqa: E402
 
 from feeddrive import DataError, IOData, arx, estimate_delay, order_scan  # noqa: E402
-from feeddrive.greybox import identify_axis  # noqa: E402
+from feeddrive.greybox import cross_validate, identify_axis  # noqa: E402
 from feeddrive.io import read  # noqa: E402
 from feeddrive.preprocess import decimate, detrend, differentiate  # noqa: E402
 from feeddrive.validate.compare import compare  # noqa: E402
@@ -84,6 +84,8 @@ def emps() -> Rows:
     gain = float(scipy.io.loadmat(path, variable_names=["gtau"])["gtau"].item())  # N/V
     data = read(path, input="vir", output="qm", time="t")
     axis = identify_axis(replace(data, u=gain * data.u))  # feeddrive axis FILE --force-gain
+    pulses = read(DATA / "emps" / "DATA_EMPS_PULSES.mat", input="vir", output="qm", time="t")
+    cross = cross_validate(axis, replace(pulses, u=gain * pulses.u))
     est = read(path, input="qg", output="qm", time="t")
     val = read(DATA / "emps" / "DATA_EMPS_PULSES.mat", input="qg", output="qm", time="t")
     model = arx(est, order=2, delay=1)
@@ -100,6 +102,10 @@ def emps() -> Rows:
     return rows + [
         ("relative error (published 4.08 %)", f"{100 * axis.relative_error:.2f} %"),
         ("cond(Phi) (published 25.99)", f"{axis.condition_number:.2f}"),
+        (
+            "cross-test relative error on the pulse record (published 5.98 %)",
+            f"{100 * cross:.2f} %",
+        ),
         ("qg -> qm, ARX(2, d=1) on DATA_EMPS, validated on the pulse record", ""),
         *fits,
     ]

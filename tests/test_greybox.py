@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from feeddrive import DataError, IOData, ParameterError
-from feeddrive.greybox import PARAMETERS, identify_axis
+from feeddrive.greybox import PARAMETERS, cross_validate, identify_axis
 from feeddrive.preprocess import merge
 
 DT = 1e-3
@@ -58,6 +58,15 @@ def test_symmetric_friction_recovered_with_standard_errors() -> None:
     d = res.to_dict()
     assert set(d) == {*PARAMETERS, "relative_error", "std"}
     assert "relative error" in res.summary()
+
+
+def test_cross_validation_on_another_record() -> None:
+    res = identify_axis(_axis(seed=0))
+    assert cross_validate(res, _axis(seed=0)) == pytest.approx(res.relative_error, rel=1e-12)
+    other = cross_validate(res, _axis(seed=7))
+    assert other == pytest.approx(res.relative_error, rel=0.2)
+    wrong = identify_axis(IOData(2.0 * _axis().u, _axis().y, dt=DT))  # a force gain off by 2
+    assert cross_validate(wrong, _axis(seed=7)) > 0.5
 
 
 def test_asymmetric_coulomb_friction_is_told_apart_from_the_offset_at_rest() -> None:

@@ -4,8 +4,9 @@ Reference values and where they come from:
 
 * EMPS (Janot, Gautier, Brunot, "Data Set and Reference Models of EMPS", 2019,
   section 3.4, IDIM-LS on DATA_EMPS.mat): M = 95.1089 kg, Fv = 203.5034 N s/m,
-  Fc = 20.3935 N, offset = -3.1648 N; drive gain gtau = 35.15065 N/V (stored in
-  the file).
+  Fc = 20.3935 N, offset = -3.1648 N, relative error 4.08 %, cond 25.99, and
+  5.98 % in the cross-test on DATA_EMPS_PULSES.mat; drive gain gtau =
+  35.15065 N/V (stored in the file).
 * Dryer (Ljung, System Identification, PT326 example; DaISy description): a
   transport delay of 3 samples at 0.08 s.
 """
@@ -19,9 +20,9 @@ import pytest
 import scipy.io
 
 from feeddrive import IOData, arx, estimate_delay
-from feeddrive.greybox import identify_axis
+from feeddrive.greybox import cross_validate, identify_axis
 from feeddrive.io import read
-from feeddrive.preprocess import decimate, detrend, differentiate
+from feeddrive.preprocess import FeedbackWarning, check_feedback, decimate, detrend, differentiate
 from feeddrive.validate.compare import compare
 from shared_data import record
 
@@ -170,6 +171,9 @@ def test_emps_physical_parameters_match_the_published_reference() -> None:
     assert res.offset == pytest.approx(EMPS_REFERENCE["offset"], rel=0.05)
     assert res.relative_error < 0.06  # published: 4.08 %
     assert res.condition_number == pytest.approx(25.99, rel=0.01)
+    pulses = _emps("DATA_EMPS_PULSES.mat")
+    cross = cross_validate(res, replace(pulses, u=gain * pulses.u))
+    assert cross < 0.08  # measured 7.46 %; published cross-test 5.98 %
 
 
 def test_emps_linear_model_from_reference_to_position_on_the_pulse_record() -> None:
@@ -216,3 +220,10 @@ def test_dryer_delay_is_three_samples() -> None:
     assert dominant == 3
     # The F-test of estimate_delay finds b_2 small (4 % of the peak) but significant.
     assert estimate_delay(dryer, order=4) == 2
+
+
+def test_closed_loop_emps_is_flagged_and_the_open_loop_dryer_is_not() -> None:
+    with pytest.warns(FeedbackWarning, match="closed-loop"):
+        assert check_feedback(_emps("DATA_EMPS.mat"), order=2, delay=1).closed_loop
+    dryer = detrend(read(record("daisy_dryer", "dryer.dat"), input="1", output="2", dt=0.08))
+    assert not check_feedback(dryer, order=3, delay=3).closed_loop

@@ -41,10 +41,11 @@ import scipy.signal
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
 
-__all__ = ["AxisParameters", "identify_axis", "PARAMETERS", "UNITS"]
+__all__ = ["AxisParameters", "identify_axis", "cross_validate", "PARAMETERS", "UNITS"]
 
 #: Parameter names in the order of the observation matrix's columns.
 PARAMETERS = ("mass", "viscous", "coulomb", "coulomb_asymmetry", "offset")
+_SYMMETRIC = tuple(x for x in PARAMETERS if x != "coulomb_asymmetry")
 #: SI unit of each parameter (a linear axis).
 UNITS = MappingProxyType(
     {"mass": "kg", "viscous": "N s/m", "coulomb": "N", "coulomb_asymmetry": "N", "offset": "N"}
@@ -81,6 +82,9 @@ class AxisParameters:
         Cut-off of the position filter [Hz].
     decimation : int
         Decimation factor of the parallel filter.
+    v_rest : float or None
+        Speed at or below which the axis counted as at rest [m/s]; None for
+        the symmetric model.
     """
 
     mass: float
@@ -94,6 +98,7 @@ class AxisParameters:
     n_rows: int
     cutoff_hz: float
     decimation: int
+    v_rest: float | None
 
     def to_dict(self) -> dict[str, Any]:
         """The contract of ``feeddrive axis --json``: the parameters, relative error, std."""
@@ -183,10 +188,10 @@ def identify_axis(
     nd = max(1, int(fs / (2.0 * cutoff))) if decimation is None else decimation
     if isinstance(nd, bool) or not isinstance(nd, int | np.integer) or nd < 1:
         raise ParameterError(f"decimation == {decimation!r}, must be an integer >= 1")
-    b, a = scipy.signal.butter(BUTTER_ORDER, cutoff, fs=fs)
     rest = None
     if asymmetric:
         if v_rest is None:
+            b, a = scipy.signal.butter(BUTTER_ORDER, cutoff, fs=fs)
             peak = max(
                 np.abs(np.gradient(scipy.signal.filtfilt(b, a, p.y), p.dt)).max()
                 for p in data.experiments()
@@ -194,6 +199,15 @@ def identify_axis(
             rest = 0.01 * float(peak)
         else:
             rest = float(v_rest)
+    phi, tau = _observations(data, cutoff, nd, rest)
+    return _least_squares(phi, tau, rest, cutoff, nd)
+
+
+def _observations(
+    data: IOData, cutoff: float, nd: int, rest: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Band-pass filtered observation matrix and force, experiments stacked."""
+    b, a = scipy.signal.butter(BUTTER_ORDER, cutoff, fs=1.0 / data.dt)
     rows, force = [], []
     for part in data.experiments():
         if len(part) <= max(3 * (BUTTER_ORDER + 1), 27 if nd > 1 else 0):
@@ -206,19 +220,33 @@ def identify_axis(
             tau = np.asarray(part.u, dtype=float)
         rows.append(phi)
         force.append(tau)
-    phi, tau = np.vstack(rows), np.concatenate(force)
-    return _least_squares(phi, tau, asymmetric, cutoff, nd)
+    return np.vstack(rows), np.concatenate(force)
+
+
+def cross_validate(result: AxisParameters, data: IOData) -> float:
+    """Relative error of the force the parameters predict on another record (a fraction).
+
+    The record goes through the same filters and decimation as the fit
+    (``result.cutoff_hz``, ``result.decimation``, ``result.v_rest``); the
+    benchmark's cross-test validation, ||tau - Phi theta|| / ||tau||.
+    """
+    if data.n_inputs != 1:
+        raise DataError(f"cross_validate takes one force input, the data has {data.n_inputs}")
+    phi, tau = _observations(data, result.cutoff_hz, result.decimation, result.v_rest)
+    names = PARAMETERS if result.v_rest is not None else _SYMMETRIC
+    theta = np.array([getattr(result, k) for k in names])
+    return float(np.linalg.norm(tau - phi @ theta) / np.linalg.norm(tau))
 
 
 def _least_squares(
-    phi: np.ndarray, tau: np.ndarray, asymmetric: bool, cutoff: float, nd: int
+    phi: np.ndarray, tau: np.ndarray, rest: float | None, cutoff: float, nd: int
 ) -> AxisParameters:
     """theta = argmin ||tau - Phi theta|| by QR, its standard errors from R^-1."""
     n, p = phi.shape
     q, r = scipy.linalg.qr(phi, mode="economic")
     sv = np.linalg.svd(r, compute_uv=False)
     if n <= p or sv[-1] <= sv[0] * 1e-12:
-        what = "never rests (or never moves)" if asymmetric else "does not move enough"
+        what = "never rests (or never moves)" if rest is not None else "does not move enough"
         raise DataError(
             f"the observation matrix ({n} x {p}) does not have full rank: the axis {what} "
             "to identify every parameter"
@@ -228,7 +256,7 @@ def _least_squares(
     sigma = float(np.linalg.norm(resid)) / np.sqrt(n - p)
     r_inv = scipy.linalg.solve_triangular(r, np.eye(p))
     sd = sigma * np.linalg.norm(r_inv, axis=1)
-    names = PARAMETERS if asymmetric else tuple(x for x in PARAMETERS if x != "coulomb_asymmetry")
+    names = PARAMETERS if rest is not None else _SYMMETRIC
     values = dict(zip(names, theta.tolist(), strict=True))
     std: dict[str, float | None] = dict(zip(names, sd.tolist(), strict=True))
     values.setdefault("coulomb_asymmetry", 0.0)
@@ -241,4 +269,5 @@ def _least_squares(
         n_rows=n,
         cutoff_hz=cutoff,
         decimation=int(nd),
+        v_rest=rest,
     )

@@ -91,8 +91,8 @@ class Trend:
 def detrend(data: IOData, kind: Literal["mean", "linear"] = "mean") -> IOData:
     """Remove the mean (``"mean"``) or the least-squares line (``"linear"``) of u and y.
 
-    Each experiment of a merged record keeps one common trend (fitted over all
-    its samples). The removed trend is added to ``data.trend``.
+    A merged record gets one trend, fitted over all its samples. The removed
+    trend is added to ``data.trend``.
 
     Raises
     ------
@@ -265,7 +265,8 @@ def check_feedback(
     An ARX model of ``order`` and ``delay`` (b_0 .. b_{delay-1} zero) gives
     residuals e. In open loop the input is independent of them, so
     r(tau) = corr(u(k), e(k - tau)) for tau >= 1 stays within
-    +- z_{1-alpha/2} / sqrt(N). A feedback controller feeds past noise back into
+    +- z_{1-alpha/2} / sqrt(N). The lags of a merged record stay inside its
+    experiments. A feedback controller feeds past noise back into
     the input, and least squares is then biased.
 
     Warns
@@ -280,16 +281,20 @@ def check_feedback(
 
     if data.n_inputs != 1:
         raise DataError(f"check_feedback takes one input, the data has {data.n_inputs}")
-    est = ARX(order=order, delay=delay, initial="skip").fit(data)
+    model = ARX(order=order, delay=delay, initial="skip").fit(data).model_
     k0 = max(order, delay)
-    e = (data.y - est.model_.predict(data))[k0:]
-    u = data.u[k0:] - data.u[k0:].mean()
-    e = e - e.mean()
-    n = e.size
-    scale = np.sqrt((u @ u) * (e @ e))
+    parts = [(p.u[k0:], (p.y - model.predict(p))[k0:]) for p in data.experiments() if len(p) > k0]
+    u_mean = np.mean(np.concatenate([u for u, _ in parts]))
+    e_mean = np.mean(np.concatenate([e for _, e in parts]))
+    parts = [(u - u_mean, e - e_mean) for u, e in parts]
+    n = sum(e.size for _, e in parts)
+    scale = np.sqrt(sum(u @ u for u, _ in parts) * sum(e @ e for _, e in parts))
     if n <= max_lag + 1 or scale == 0.0:
         raise DataError(f"{n} residuals are too few (or constant) to test {max_lag} lags")
-    r = np.array([u[tau:] @ e[:-tau] for tau in range(1, max_lag + 1)]) / scale
+    r = (
+        np.array([sum(u[tau:] @ e[:-tau] for u, e in parts) for tau in range(1, max_lag + 1)])
+        / scale
+    )
     threshold = float(norm.ppf(1.0 - alpha / 2.0) / np.sqrt(n))
     lag = int(np.argmax(np.abs(r))) + 1
     closed = bool(np.abs(r[lag - 1]) > threshold)
