@@ -279,6 +279,22 @@ binary `.svb` export, "Timelines: None" and one time column shared by several
 channels. The layout follows Beckhoff's manual; no export from a real
 controller was available to check it against.
 
+Preprocessing (`feeddrive.preprocess`): `detrend` (mean or line, remembered in
+`data.trend`, so `trend.output(model.simulate(trend.input(u_raw, t)), t)` runs a
+model on raw signals), `window`, `decimate` (scipy.signal.decimate, order-8
+Chebyshev anti-alias filter, zero phase), `differentiate` (position to
+velocity), `merge` (experiments end to end; `data.segments` marks the
+boundaries and `arx`, `order_scan` and `estimate_delay` build no regressor
+across them) and `check_feedback` (warns, pointing to `feeddrive.ident.iv.IV`,
+when the input is correlated with past residuals: closed-loop data such as
+EMPS's `vir`).
+
+Large files: `benchmarks/large_parquet.py` writes a 1e7-row, 4-column Parquet
+trace (308 MB) and, in a fresh process, reads two columns with `read` and runs
+`order_scan` over orders 1-4. Measured on the 2-core development machine:
+read 2.0 s, order scan 19 s, peak resident memory 1763 MiB (below 2 GiB; about
+0.7 GiB of it is the reading, the rest the scan and the numba runtime).
+
 Black-box records: the order scan of `feeddrive.order_scan` on the first part,
 its recommended model run free from rest on the rest (`validate.compare`, fit =
 100 (1 - ||e|| / ||y - mean y||)). Records whose sampling interval is unknown

@@ -44,3 +44,24 @@ def test_bad_alpha_is_refused() -> None:
     data = IOData(u=np.arange(20.0), y=np.sin(np.arange(20.0)), dt=1.0)
     with pytest.raises(ParameterError, match=r"alpha == 1.5, must be in \(0, 1\)"):
         estimate_delay(data, order=2, alpha=1.5)
+
+
+def test_impulse_method_reads_the_dead_time_and_ignores_a_tiny_leading_term() -> None:
+    """A 1 % coefficient at lag 1 before the real response at lag 3: the F-test sees
+    lag 1, the impulse method the dead time of 3."""
+    rng = np.random.default_rng(7)
+    u = rng.standard_normal(4000)
+    b = np.array([0.0, 0.01, 0.0, 1.0, 0.5])
+    y = lfilter(b, [1.0, -0.6], u)
+    data = IOData(u=u, y=y, dt=0.01)
+    assert estimate_delay(data, order=4) == 1
+    assert estimate_delay(data, order=4, method="impulse") == 3
+    assert estimate_delay(data, order=4, method="impulse", threshold=0.005) == 1
+
+
+def test_impulse_method_rejects_a_bad_threshold_and_method() -> None:
+    data = IOData(u=np.sin(np.arange(200.0)), y=np.cos(np.arange(200.0)), dt=0.01)
+    with pytest.raises(ParameterError, match="threshold"):
+        estimate_delay(data, order=2, method="impulse", threshold=1.5)
+    with pytest.raises(ParameterError, match="method"):
+        estimate_delay(data, order=2, method="guess")

@@ -215,10 +215,10 @@ def test_two_inertia_bench_resonance_is_consistent_across_both_multisines() -> N
 
 def test_dryer_delay_is_three_samples() -> None:
     dryer = detrend(read(record("daisy_dryer", "dryer.dat"), input="1", output="2", dt=0.08))
-    h = arx(dryer, order=10, delay=0).impulse(30)
-    dominant = int(np.flatnonzero(np.abs(h) > 0.1 * np.abs(h).max())[0])
-    assert dominant == 3
-    # The F-test of estimate_delay finds b_2 small (4 % of the peak) but significant.
+    for order in (4, 10):
+        assert estimate_delay(dryer, order=order, method="impulse") == 3
+    # The F-test finds b_2 small (4 % of the peak) but significant: the first lag with
+    # any effect, not the dead time read off the response.
     assert estimate_delay(dryer, order=4) == 2
 
 

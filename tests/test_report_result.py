@@ -131,15 +131,14 @@ def test_the_page_of_a_real_identify_result(tmp_path: Path) -> None:
     run = runner.invoke(app, [*args, "--delay", "2", "--initial", "zero", "--json", str(result)])
     assert run.exit_code == 0, run.output
     raw = json.loads(result.read_text())
-    if "data" not in raw:  # until identify writes where its data came from
-        raw["data"] = {"path": str(csv), "input": "vrv", "output": "v_p"}
-        raw["data"].update(input_unit="V", output_unit="m/s")
-        result.write_text(json.dumps(raw))
+    source = raw["data"]  # where identify's record came from (the CSV has no units in its header)
+    assert (source["path"], source["input"], source["output"]) == (str(csv.resolve()), "vrv", "v_p")
+    assert source["input_unit"] == source["output_unit"] == ""
     run = runner.invoke(app, ["report", str(result), "--out", str(out)])
     assert run.exit_code == 0, run.output
     found = inspect_page((out / "report.html").read_text(encoding="utf-8"))
     assert found.ok and found.images == 5
-    first_row = [o["equation_error"] * 1e4 for o in raw["orders"]]
+    first_row = [o["equation_error"] for o in raw["orders"]]  # no unit given: shown as it is
     np.testing.assert_allclose(found.values[:3], first_row, rtol=1e-12)
 
 

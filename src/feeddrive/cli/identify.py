@@ -129,7 +129,16 @@ def identify(
     scan = order_scan(
         data, orders=scan_orders, delay=scan_delay, initial=initial.value, method=method.value
     )
-    text = json.dumps(scan.to_dict(), indent=2, allow_nan=False)
+    result = scan.to_dict()
+    # where the record came from, so that `feeddrive report` can show the model against it
+    result["data"] = {
+        "path": str(file.resolve()),
+        "input": input,
+        "output": output,
+        "input_unit": data.input_unit,
+        "output_unit": data.output_unit,
+    }
+    text = json.dumps(result, indent=2, allow_nan=False)
     if json_out is not None and str(json_out) == "-":
         typer.echo(text)
         return

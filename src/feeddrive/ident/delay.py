@@ -1,21 +1,32 @@
 """Estimating the input delay d (b_0 .. b_{d-1} zero) from the data.
 
-Method: fit ARX(order, d) for every candidate d = 0 .. max_delay on the same
+Two documented methods.
+
+``method="ftest"`` (the default): fit ARX(order, d) for every candidate d = 0 .. max_delay on the same
 rows, all from one factorisation (the candidates are nested: delay d drops the
 input terms of lags 0 .. d-1). The delay is the largest d such that, for every
 d' <= d, dropping lags 0 .. d'-1 does not make the fit significantly worse than
 the fit with d = 0: the F-test p-value exceeds ``alpha``. When the d = 0 fit is
 exact (the data are noise-free and of at most that order), the delay is the
-largest d whose fit is still exact.
+largest d whose fit is still exact. It finds the first input lag with any
+significant effect, however small.
+
+``method="impulse"``: fit ARX(order, 0) and take the first lag at which the
+impulse response reaches ``threshold`` (default 10 %) of its largest
+magnitude: the dead time as read off a response, which ignores a small
+leading coefficient that is significant but negligible (the DaISy dryer:
+3 samples, where the F-test finds a lag-2 coefficient of 4 % of the peak).
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
+
 from feeddrive.data import IOData
-from feeddrive.exceptions import ParameterError
-from feeddrive.ident.arx import Factorization
+from feeddrive.exceptions import ExcitationError, ParameterError
+from feeddrive.ident.arx import ARX, Factorization
 from feeddrive.ident.criteria import EXACT_FIT_TOL, f_pvalue
 from feeddrive.ident.regressor import Initial, Layout, check_initial
 
@@ -23,6 +34,8 @@ __all__ = ["estimate_delay", "resolve_delay"]
 
 #: Significance level of the F-test that a leading input coefficient is not zero.
 DELAY_ALPHA = 0.01
+#: Fraction of the peak impulse response that marks the delay (``method="impulse"``).
+IMPULSE_THRESHOLD = 0.1
 
 
 def estimate_delay(
@@ -32,6 +45,8 @@ def estimate_delay(
     max_delay: int | None = None,
     initial: Initial = "skip",
     alpha: float = DELAY_ALPHA,
+    method: Literal["ftest", "impulse"] = "ftest",
+    threshold: float = IMPULSE_THRESHOLD,
 ) -> int:
     """Estimate the input delay of ``data`` for models of ``order``.
 
@@ -46,7 +61,12 @@ def estimate_delay(
     initial : {"skip", "zero"}
         Start of the sum, as for :class:`feeddrive.ident.ARX`.
     alpha : float
-        Significance level, 0 < alpha < 1.
+        Significance level, 0 < alpha < 1 (``method="ftest"``).
+    method : {"ftest", "impulse"}
+        See the module docstring.
+    threshold : float
+        Fraction of the peak impulse response that marks the delay, 0 < threshold < 1
+        (``method="impulse"``).
 
     Returns
     -------
@@ -57,6 +77,10 @@ def estimate_delay(
     if not 0.0 < alpha < 1.0:
         raise ParameterError(f"alpha == {alpha!r}, must be in (0, 1)")
     top = order if max_delay is None else min(max_delay, order)
+    if method == "impulse":
+        return _impulse_delay(data, order, top, initial, threshold)
+    if method != "ftest":
+        raise ParameterError(f"method == {method!r}, must be 'ftest' or 'impulse'")
     layout = Layout.delay_search(order, top)
     fac = Factorization.of(data, layout, initial)
     width0 = layout.width
@@ -73,6 +97,18 @@ def estimate_delay(
             break
         chosen = d
     return chosen
+
+
+def _impulse_delay(data: IOData, order: int, top: int, initial: Initial, threshold: float) -> int:
+    """First lag (at most ``top``) where the ARX(order, 0) impulse response reaches
+    ``threshold`` of its peak magnitude."""
+    if not 0.0 < threshold < 1.0:
+        raise ParameterError(f"threshold == {threshold!r}, must be in (0, 1)")
+    model = ARX(order=order, delay=0, initial=initial).fit(data).model_
+    h = np.abs(model.impulse(max(4 * order, top + 1, 30)))
+    if not h.max() > 0.0:
+        raise ExcitationError("the fitted impulse response is zero: the input has no effect")
+    return min(int(np.flatnonzero(h >= threshold * h.max())[0]), top)
 
 
 def resolve_delay(
