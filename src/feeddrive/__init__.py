@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
+from feeddrive.data import IOData
 from feeddrive.exceptions import (
     ConvergenceWarning,
     DataError,
@@ -16,7 +17,6 @@ from feeddrive.exceptions import (
     NotFittedError,
     ParameterError,
 )
-from feeddrive.data import IOData
 from feeddrive.ident import (
     ARMA,
     ARMAX,
@@ -33,6 +33,7 @@ from feeddrive.ident import (
     estimate_delay,
     order_scan,
 )
+from feeddrive.validate import compare, residual_analysis
 
 try:
     __version__ = version("feeddrive")
@@ -62,4 +63,6 @@ __all__ = [
     "order_scan",
     "OrderScan",
     "RecommendationRule",
+    "compare",
+    "residual_analysis",
 ]

@@ -7,7 +7,8 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from feeddrive.paper import EXPERIMENTS, comparison, printed_recommendation
+from feeddrive.ident import OrderScan
+from feeddrive.paper import EXPERIMENTS, Experiment, comparison, printed_recommendation
 
 from ._app import app
 
@@ -15,22 +16,29 @@ paper_app = typer.Typer(help="Reproduce the paper's results.", no_args_is_help=T
 app.add_typer(paper_app, name="paper")
 
 
+def comparison_table(exp: Experiment, scan: OrderScan) -> Table:
+    """Our order tests beside the paper's, one column pair per order, as a rich table."""
+    header, rows = comparison(exp, scan)
+    title = (
+        f"Table {exp.key[-1]}: {exp.title}, delay {exp.delay}, initial='zero' - "
+        f"recommended order {scan.recommended_order} (paper: {exp.chosen_order})"
+    )
+    table = Table(title=escape(title), show_lines=True)
+    table.add_column(header[0], style="bold")
+    for head in header[1:]:
+        table.add_column(escape(head), justify="right", style="dim" if "paper" in head else None)
+    for label, cells in rows:
+        table.add_row(escape(label), *map(escape, cells))
+    return table
+
+
 @paper_app.command("tables")
 def tables() -> None:
     """Identify both experiments on the paper preset and print each table beside the paper's."""
     out = Console(width=220)
-    for number, exp in enumerate(EXPERIMENTS, start=1):
+    for exp in EXPERIMENTS:
         scan = exp.scan()
-        header, rows = comparison(exp, scan)
-        table = Table(
-            title=escape(f"Table {number}: {exp.title}, delay {exp.delay}, initial='zero'")
-        )
-        table.add_column(header[0], style="bold")
-        for h in header[1:]:
-            table.add_column(h, justify="right", style="cyan" if h.endswith("sim") else None)
-        for label, cells in rows:
-            table.add_row(escape(label), *map(escape, cells))
-        out.print(table)
+        out.print(comparison_table(exp, scan))
         _, printed = printed_recommendation(exp)
         chosen = scan.recommendation
         out.print(escape(f"recommended order: simulation {chosen.order} ({chosen.reason})"))

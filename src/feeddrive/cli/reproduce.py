@@ -8,35 +8,17 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
-from feeddrive.paper import EXPERIMENTS, comparison
-from feeddrive.report.reproduction import ExperimentRun, reproduce, write_reproduction
+from feeddrive.paper import EXPERIMENTS
+from feeddrive.report.reproduction import reproduce, write_reproduction
 
 from ._app import app
+from .paper import comparison_table
 from .report import output_folder
 
 #: progress steps: one per experiment, then the two of write_reproduction (page, files)
 STEPS = len(EXPERIMENTS) + 2
-
-
-def paper_table(run: ExperimentRun) -> Table:
-    """Our order tests beside the paper's, one column pair per order, as a rich table."""
-    exp = run.experiment
-    header, rows = comparison(exp, run.scan)
-    title = (
-        f"Table {exp.key[-1]}: {exp.title} - recommended order {run.scan.recommended_order} "
-        f"(paper: {exp.chosen_order})"
-    )
-    table = Table(title=escape(title), show_lines=True)
-    table.add_column(header[0], style="bold")
-    for head in header[1:]:
-        table.add_column(escape(head), justify="right", style="dim" if "paper" in head else None)
-    for label, cells in rows:
-        table.add_row(escape(label), *map(escape, cells))
-    return table
 
 
 @app.command("reproduce")
@@ -64,7 +46,7 @@ def reproduce_command(
         progress.update(task, description="done", completed=STEPS)
     console = Console(width=200)
     for run in rep.runs:
-        console.print(paper_table(run))
+        console.print(comparison_table(run.experiment, run.scan))
         m = run.experiment.chosen_order
         for figure, c in run.validations.items():
             console.print(

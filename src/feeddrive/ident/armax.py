@@ -51,6 +51,7 @@ from feeddrive.ident.lagged import (
 )
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.regressor import INPUT, Initial, Layout, check_data, check_initial
+from feeddrive.ident.rls import check_recursion
 
 __all__ = [
     "ARMAX",
@@ -417,10 +418,7 @@ class RecursiveARMAX(_ARMAXOptions):
 
     def fit(self, data: IOData) -> RecursiveARMAX:
         """Run the recursion over ``data`` from 0, P = alpha I; return ``self``."""
-        if not (np.isfinite(self.alpha) and self.alpha > 0):
-            raise ParameterError(f"alpha == {self.alpha!r}, must be a positive finite number")
-        if not 0 < self.forgetting <= 1:
-            raise ParameterError(f"forgetting == {self.forgetting!r}, must be in (0, 1]")
+        check_recursion(self.alpha, self.forgetting)
         _, delay, layout, nc, k0 = self._setup(data)
         p = layout.width + nc
         theta = np.zeros(p)

@@ -2,7 +2,8 @@
 
 Two documented methods.
 
-``method="ftest"`` (the default): fit ARX(order, d) for every candidate d = 0 .. max_delay on the same
+``method="ftest"`` (the default): fit ARX(order, d) for every candidate
+d = 0 .. max_delay on the same
 rows, all from one factorisation (the candidates are nested: delay d drops the
 input terms of lags 0 .. d-1). The delay is the largest d such that, for every
 d' <= d, dropping lags 0 .. d'-1 does not make the fit significantly worse than

@@ -74,6 +74,14 @@ def _bierman(u, y, kinds, lags, k0, theta, U, D, lam, history):  # pragma: no co
             history[k - k0, :] = theta
 
 
+def check_recursion(alpha: float, forgetting: float) -> None:
+    """Refuse an initial covariance scale ``alpha`` <= 0 and a forgetting factor outside (0, 1]."""
+    if not (np.isfinite(alpha) and alpha > 0):
+        raise ParameterError(f"alpha == {alpha!r}, must be a positive finite number")
+    if not 0 < forgetting <= 1:
+        raise ParameterError(f"forgetting == {forgetting!r}, must be in (0, 1]")
+
+
 class RecursiveLeastSquares(Estimator):
     """Recursive equation-error least squares for the pulse transfer function of eq. (2).
 
@@ -130,10 +138,7 @@ class RecursiveLeastSquares(Estimator):
     def fit(self, data: IOData) -> RecursiveLeastSquares:
         """Run the recursion over ``data`` from x = 0, P = alpha I; return ``self``."""
         initial = check_initial(self.initial)
-        if not (np.isfinite(self.alpha) and self.alpha > 0):
-            raise ParameterError(f"alpha == {self.alpha!r}, must be a positive finite number")
-        if not 0 < self.forgetting <= 1:
-            raise ParameterError(f"forgetting == {self.forgetting!r}, must be in (0, 1]")
+        check_recursion(self.alpha, self.forgetting)
         delay = resolve_delay(data, self.delay, self.order, initial)
         layout = Layout.arx(self.order, delay)
         k0 = check_data(data, initial, layout.max_lag, layout.width)

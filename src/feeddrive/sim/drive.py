@@ -108,9 +108,11 @@ class FeedDrive:
             as_signal(v, name=name, dt=dt, t_end=t_end)
             for name, v in (("vrv", vrv), ("fl", fl), ("xr", xr))
         ]
-        p = self.params.to_array()
-        opts = np.array(
-            [float(line_phase), float(self.amplifier == "ideal"), float(position_loop == "closed")]
+        p = tuple(self.params.to_array())  # tuples: passed by value in the compiled loop
+        opts = (
+            float(line_phase),
+            float(self.amplifier == "ideal"),
+            float(position_loop == "closed"),
         )
         x = np.zeros(N_STATES)
         mode = initial_mode(p, opts)

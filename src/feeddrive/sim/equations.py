@@ -13,7 +13,10 @@ friction (0 stuck, +1/-1 slipping in that direction, 2 no friction), half
 (index k of the line half-cycle: line angle in [k pi, (k + 1) pi)).
 
 Inputs are piecewise linear: on the current segment input j is
-``u0[j] + u1[j] * t`` (j = 0: V_rv [V], 1: F_L [N], 2: x_r [m]).
+``u0[j] + u1[j] * t`` (j = 0: V_rv [V], 1: F_L [N], 2: x_r [m]). The
+parameters ``p`` (in ``PARAM_INDEX`` order), options ``opts`` and input
+coefficients are tuples: passed by value, they cost the compiled loop no
+reference counting (arrays made the right-hand side 3 times slower).
 
 Events follow one convention: event j happens when ``g[j]`` goes from > 0
 to <= 0. The event functions of events that cannot happen in the current mode
@@ -79,7 +82,7 @@ _jit = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 @_jit
 def reference_voltage(
-    t: float, x: np.ndarray, p: np.ndarray, opts: np.ndarray, u0: np.ndarray, u1: np.ndarray
+    t: float, x: np.ndarray, p: tuple, opts: tuple, u0: tuple, u1: tuple
 ) -> float:
     """Velocity reference V_rv [V] in force: the input, plus the position loop when closed."""
     vrv = u0[0] + u1[0] * t
@@ -90,9 +93,7 @@ def reference_voltage(
 
 
 @_jit
-def control_voltage(
-    t: float, x: np.ndarray, p: np.ndarray, opts: np.ndarray, u0: np.ndarray, u1: np.ndarray
-) -> float:
+def control_voltage(t: float, x: np.ndarray, p: tuple, opts: tuple, u0: tuple, u1: tuple) -> float:
     """SCR control voltage V_c [V]: compensator output with current-limit foldback."""
     e = reference_voltage(t, x, p, opts, u0, u1) - p[P_KTAC] * x[X_W]
     r1 = p[P_TAU1] / p[P_TAU2]
@@ -109,13 +110,13 @@ def control_voltage(
 
 
 @_jit
-def line_voltage(t: float, p: np.ndarray, opts: np.ndarray) -> float:
+def line_voltage(t: float, p: tuple, opts: tuple) -> float:
     """Instantaneous line voltage [V]."""
     return p[P_VLINE] * math.sin(2.0 * math.pi * p[P_FLINE] * t + opts[O_PHASE])
 
 
 @_jit
-def firing_level(vc: float, bank: int, p: np.ndarray) -> float:
+def firing_level(vc: float, bank: int, p: tuple) -> float:
     """cos(alpha) commanded for ``bank``: bank * V_c / v_ref clamped to the firing-angle limits."""
     c = bank * vc / p[P_VREF]
     hi = math.cos(p[P_AMIN])
@@ -124,7 +125,7 @@ def firing_level(vc: float, bank: int, p: np.ndarray) -> float:
 
 
 @_jit
-def timing_cosine(t: float, mode: np.ndarray, p: np.ndarray, opts: np.ndarray) -> float:
+def timing_cosine(t: float, mode: np.ndarray, p: tuple, opts: tuple) -> float:
     """The cosine timing wave cos(psi), psi the angle since the start of the half-cycle."""
     theta = 2.0 * math.pi * p[P_FLINE] * t + opts[O_PHASE]
     return math.cos(theta - mode[M_HALF] * math.pi)
@@ -135,10 +136,10 @@ def armature_voltage(
     t: float,
     x: np.ndarray,
     mode: np.ndarray,
-    p: np.ndarray,
-    opts: np.ndarray,
-    u0: np.ndarray,
-    u1: np.ndarray,
+    p: tuple,
+    opts: tuple,
+    u0: tuple,
+    u1: tuple,
 ) -> float:
     """Armature terminal voltage [V]: bridge output while conducting, else the back emf."""
     if opts[O_IDEAL] != 0.0:
@@ -149,7 +150,7 @@ def armature_voltage(
 
 
 @_jit
-def spring_force(x: np.ndarray, p: np.ndarray) -> float:
+def spring_force(x: np.ndarray, p: tuple) -> float:
     """Axial force of the screw on the slide [N]."""
     return p[P_K] * (p[P_LEAD] / (2.0 * math.pi) * x[X_TH] - x[X_XP])
 
@@ -159,10 +160,10 @@ def rhs(
     t: float,
     x: np.ndarray,
     mode: np.ndarray,
-    p: np.ndarray,
-    opts: np.ndarray,
-    u0: np.ndarray,
-    u1: np.ndarray,
+    p: tuple,
+    opts: tuple,
+    u0: tuple,
+    u1: tuple,
     dx: np.ndarray,
 ) -> None:
     """Time derivative of the state in the current mode, written into ``dx``."""
@@ -195,9 +196,7 @@ def rhs(
 
 
 @_jit
-def slide_net_force(
-    t: float, x: np.ndarray, p: np.ndarray, u0: np.ndarray, u1: np.ndarray
-) -> float:
+def slide_net_force(t: float, x: np.ndarray, p: tuple, u0: tuple, u1: tuple) -> float:
     """Force on a slide at rest, friction excluded [N]."""
     return spring_force(x, p) + u0[1] + u1[1] * t
 
@@ -207,10 +206,10 @@ def events(
     t: float,
     x: np.ndarray,
     mode: np.ndarray,
-    p: np.ndarray,
-    opts: np.ndarray,
-    u0: np.ndarray,
-    u1: np.ndarray,
+    p: tuple,
+    opts: tuple,
+    u0: tuple,
+    u1: tuple,
     g: np.ndarray,
 ) -> None:
     """Event functions of the current mode into ``g`` (event: g falls to <= 0; NaN: inactive)."""
@@ -241,7 +240,7 @@ def events(
 
 
 @_jit
-def half_cycle_end(mode: np.ndarray, p: np.ndarray, opts: np.ndarray) -> float:
+def half_cycle_end(mode: np.ndarray, p: tuple, opts: tuple) -> float:
     """Time [s] at which the current line half-cycle ends."""
     return ((mode[M_HALF] + 1) * math.pi - opts[O_PHASE]) / (2.0 * math.pi * p[P_FLINE])
 
@@ -255,9 +254,7 @@ def start_half_cycle(mode: np.ndarray) -> None:
 
 
 @_jit
-def forward_biased(
-    t: float, x: np.ndarray, mode: np.ndarray, p: np.ndarray, opts: np.ndarray
-) -> bool:
+def forward_biased(t: float, x: np.ndarray, mode: np.ndarray, p: tuple, opts: tuple) -> bool:
     """True where the armed pair's voltage would drive current in its bank's direction."""
     v = mode[M_PAIR] * line_voltage(t, p, opts) - p[P_KB] * x[X_W]
     return mode[M_BANK] * v > 0.0
@@ -269,10 +266,10 @@ def apply_event(
     t: float,
     x: np.ndarray,
     mode: np.ndarray,
-    p: np.ndarray,
-    opts: np.ndarray,
-    u0: np.ndarray,
-    u1: np.ndarray,
+    p: tuple,
+    opts: tuple,
+    u0: tuple,
+    u1: tuple,
 ) -> None:
     """Change the mode (and clip the state) for event ``ev`` happening at ``t``."""
     if ev == EV_FIRE:
@@ -303,7 +300,7 @@ def apply_event(
         mode[M_FRIC] = 1 if fnet > 0.0 else -1
 
 
-def initial_mode(p: np.ndarray, opts: np.ndarray) -> np.ndarray:
+def initial_mode(p: tuple, opts: tuple) -> np.ndarray:
     """Mode of a drive at rest at t = 0: no current, slide stuck (or free without friction)."""
     mode = np.zeros(N_MODES, dtype=np.int64)
     mode[M_BANK] = 1

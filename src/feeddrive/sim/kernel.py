@@ -98,6 +98,12 @@ def set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, left=Fals
 
 
 @_jit
+def _as_tuples(ua0, ua1):
+    """The inputs' coefficients as tuples: arrays would cost reference counting at every call."""
+    return (ua0[0], ua0[1], ua0[2]), (ua1[0], ua1[1], ua1[2])
+
+
+@_jit
 def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
     """Apply every event that happens at ``t``; returns how many.
 
@@ -133,7 +139,9 @@ def integrate(
 ):
     """Integrate from ``t0`` through every time in ``t_out``, writing outputs into ``out``.
 
-    ``x`` and ``mode`` are updated in place to the state at ``t_out[-1]``.
+    ``x`` and ``mode`` are updated in place to the state at ``t_out[-1]``. ``p`` and
+    ``opts`` are tuples (``tuple(DriveParams.to_array())``): passed by value, they
+    cost no reference counting in the hot loop.
     ``breaks`` is the sorted array of all input breakpoint times. Returns the
     number of steps taken and the number of state events located.
     """
@@ -145,8 +153,8 @@ def integrate(
     xt = np.empty(n)
     xn = np.empty(n)
     xe = np.empty(n)
-    u0 = np.zeros(3)
-    u1 = np.zeros(3)
+    ua0 = np.zeros(3)  # the inputs' coefficients, written by set_inputs, passed on as tuples
+    ua1 = np.zeros(3)
     g0 = np.empty(N_EVENTS)
     g1 = np.empty(N_EVENTS)
     ge = np.empty(N_EVENTS)
@@ -154,9 +162,11 @@ def integrate(
 
     t = t0
     # an input that jumps at t0 is a crossing too: compare with the values just before
-    set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1, True)
+    set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, ua0, ua1, True)
+    u0, u1 = _as_tuples(ua0, ua1)
     events(t, x, mode, p, opts, u0, u1, g0)
-    set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
+    set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, ua0, ua1)
+    u0, u1 = _as_tuples(ua0, ua1)
     n_events = apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
     events(t, x, mode, p, opts, u0, u1, g0)
     ib = np.searchsorted(breaks, t, side="right")
@@ -231,7 +241,8 @@ def integrate(
                     start_half_cycle(mode)
                 while ib < breaks.size and breaks[ib] <= t:
                     ib += 1
-                set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, u0, u1)
+                set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, ua0, ua1)
+                u0, u1 = _as_tuples(ua0, ua1)
                 n_events += apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
             events(t, x, mode, p, opts, u0, u1, g0)
         out[io, 0] = reference_voltage(t, x, p, opts, u0, u1)

@@ -63,32 +63,34 @@ def reference_simulate(
     args = []
     for s in sigs:
         args += [s.t, s.v, float(s.tail_slope)]
-    p = drive.params.to_array()
-    opts = np.array([float(line_phase), float(drive.amplifier == "ideal"), 0.0])
+    p = tuple(drive.params.to_array())
+    opts = (float(line_phase), float(drive.amplifier == "ideal"), 0.0)
     scr = opts[O_IDEAL] == 0.0
     x = np.zeros(N_STATES)
     mode = initial_mode(p, opts)
-    u0, u1 = np.zeros(3), np.zeros(3)
+    ua0, ua1 = np.zeros(3), np.zeros(3)
+    u = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]  # the inputs' coefficients, as the kernel passes them
     g0, g1 = np.empty(N_EVENTS), np.empty(N_EVENTS)
     breaks = np.unique(np.concatenate([s.t for s in sigs]))
 
     def set_inputs(t: float, left: bool = False) -> None:
-        _kernel_set_inputs(t, *args, u0, u1, left)
+        _kernel_set_inputs(t, *args, ua0, ua1, left)
+        u[:] = tuple(ua0), tuple(ua1)
 
     set_inputs(0.0, left=True)
-    events(0.0, x, mode, p, opts, u0, u1, g0)
+    events(0.0, x, mode, p, opts, *u, g0)
     set_inputs(0.0)
-    apply_crossings(0.0, x, mode, p, opts, u0, u1, g0, g1)
+    apply_crossings(0.0, x, mode, p, opts, *u, g0, g1)
 
     def f(t: float, y: np.ndarray) -> np.ndarray:
         dy = np.empty(N_STATES)
-        rhs(t, y, mode, p, opts, u0, u1, dy)
+        rhs(t, y, mode, p, opts, *u, dy)
         return dy
 
     def make_event(j: int):
         def ev(t: float, y: np.ndarray) -> float:
             g = np.empty(N_EVENTS)
-            events(t, y, mode, p, opts, u0, u1, g)
+            events(t, y, mode, p, opts, *u, g)
             return 1.0 if np.isnan(g[j]) else float(g[j])
 
         ev.terminal = True
@@ -111,7 +113,7 @@ def reference_simulate(
             t_next = min(t_next, float(nb[0]))
         if scr:
             t_next = min(t_next, float(half_cycle_end(mode, p, opts)))
-        events(t, x, mode, p, opts, u0, u1, g0)
+        events(t, x, mode, p, opts, *u, g0)
         active = [j for j in range(N_EVENTS) if not np.isnan(g0[j])]
         sol = solve_ivp(
             f,
@@ -137,14 +139,14 @@ def reference_simulate(
         x = np.array(sol.sol(t_stop), dtype=float)
         t = t_stop
         if hit is not None:
-            apply_event(hit, t, x, mode, p, opts, u0, u1)
+            apply_event(hit, t, x, mode, p, opts, *u)
             # a firing point already passed fires at once (level-triggered, as in the kernel)
-            apply_crossings(t, x, mode, p, opts, u0, u1, np.full(N_EVENTS, np.nan), g1)
+            apply_crossings(t, x, mode, p, opts, *u, np.full(N_EVENTS, np.nan), g1)
             continue
         # time event
-        events(t, x, mode, p, opts, u0, u1, g0)
+        events(t, x, mode, p, opts, *u, g0)
         if scr and t >= half_cycle_end(mode, p, opts) - 1e-15:
             start_half_cycle(mode)
         set_inputs(t)
-        apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+        apply_crossings(t, x, mode, p, opts, *u, g0, g1)
     return {"t": t_out, "x_p": out[:, 0], "v_p": out[:, 1], "theta_m": out[:, 2], "i_a": out[:, 3]}
