@@ -63,9 +63,15 @@ QUANTITIES = ("freq_hz", "damping", "gain")
 BEGIN, END = "<!-- monte-carlo table: begin -->", "<!-- monte-carlo table: end -->"
 
 
-def drive() -> FeedDrive:
-    """The paper's drive, ideal amplifier, no slide friction: the linearized drive's record."""
-    paper = FeedDrive.paper(amplifier="ideal")
+def drive(nonlinear: bool = False) -> FeedDrive:
+    """The paper's drive, ideal amplifier, no slide friction: the linearized drive's record.
+
+    ``nonlinear=True``: the paper's drive as it is (SCR firing, stick-slip friction), where
+    the errors mix the noise's with those of fitting a linear model to a nonlinear drive.
+    """
+    paper = FeedDrive.paper()
+    if nonlinear:
+        return paper
     return FeedDrive(dataclasses.replace(paper.params, Fc=0.0, Fs=0.0), amplifier="ideal")
 
 
@@ -94,13 +100,16 @@ def fit(method: str, data: IOData) -> PulseTransferFunction:
 
 
 def run(
-    runs: int, snrs: tuple[float, ...] = SNRS_DB, colors: tuple[str, ...] = COLORS
+    runs: int,
+    snrs: tuple[float, ...] = SNRS_DB,
+    colors: tuple[str, ...] = COLORS,
+    plant: FeedDrive | None = None,
 ) -> pd.DataFrame:
     """One row per (run, color, snr, method): the noisy features and the reference ones.
 
     Run r uses PRBS seed r; the noise of (r, color, snr) has its own seed.
     """
-    plant = drive()
+    plant = drive() if plant is None else plant
     rows = []
     for r in range(runs):
         prbs = signals.prbs(AMPLITUDE, BIT_TIME, DT * SAMPLES, seed=r)
@@ -156,12 +165,12 @@ def markdown(summary: pd.DataFrame, runs: int) -> str:
     return "\n".join(lines)
 
 
-def write_table(path: Path, table: str) -> None:
+def write_table(path: Path, table: str, begin: str = BEGIN, end: str = END) -> None:
     """Put ``table`` between the markers of ``path`` (appended with markers if absent)."""
     text = path.read_text() if path.exists() else ""
-    block = f"{BEGIN}\n{table}\n{END}"
-    if BEGIN in text and END in text:
-        text = text[: text.index(BEGIN)] + block + text[text.index(END) + len(END) :]
+    block = f"{begin}\n{table}\n{end}"
+    if begin in text and end in text:
+        text = text[: text.index(begin)] + block + text[text.index(end) + len(end) :]
     else:
         text = f"{text.rstrip()}\n\n{block}\n" if text else f"{block}\n"
     path.write_text(text)
@@ -171,11 +180,24 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=100)
     parser.add_argument("--out", type=Path, default=Path("docs/noise.md"))
+    parser.add_argument(
+        "--nonlinear",
+        action="store_true",
+        help="the drive with SCR and friction (its own table in --out)",
+    )
     args = parser.parse_args()
     start = time.perf_counter()
-    summary = summarize(run(args.runs))
+    summary = summarize(run(args.runs, plant=drive(args.nonlinear)))
     table = markdown(summary, args.runs)
-    write_table(args.out, table)
+    if args.nonlinear:
+        write_table(
+            args.out,
+            table,
+            BEGIN.replace("table", "table, nonlinear drive"),
+            END.replace("table", "table, nonlinear drive"),
+        )
+    else:
+        write_table(args.out, table)
     print(table)
     print(f"{args.runs} runs in {time.perf_counter() - start:.0f} s; wrote {args.out}")
 
