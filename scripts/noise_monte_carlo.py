@@ -11,9 +11,9 @@ that order is exact; on the clean record LS, IV and OE agree to within
 0.001 Hz). The bias of a method is the mean over the runs of its noisy
 estimate minus the reference (so the table shows what the noise does, not
 the approximation of a high-order drive by a low-order model); the spread is
-the standard deviation of its noisy estimates. The quantities are the frequency
-[Hz] and damping of the least-damped complex pole pair (the resonance) and
-the steady-state gain B(1)/A(1) [m/s per V]. The resonance of a noisy model
+the standard deviation of the same differences (the scatter the noise
+causes). The quantities are the frequency [Hz] and damping of the
+least-damped complex pole pair (the resonance) and the steady-state gain B(1)/A(1) [m/s per V]. The resonance of a noisy model
 is its complex pair nearest in frequency to the clean model's resonance (a
 noisy fit may place a spurious lightly damped pair elsewhere).
 
@@ -131,7 +131,8 @@ def run(
 
 
 def summarize(results: pd.DataFrame) -> pd.DataFrame:
-    """Bias (mean of noisy - reference) and spread (std of noisy) per color, snr, method."""
+    """Bias (mean of noisy - reference) and spread (std of noisy - reference) per color, snr,
+    method: the spread is the noise's scatter alone, not the runs' different references."""
     frame = results.copy()
     for q in QUANTITIES:
         frame[f"{q}_error"] = frame[q] - frame[f"{q}_clean"]
@@ -141,7 +142,7 @@ def summarize(results: pd.DataFrame) -> pd.DataFrame:
     for q in QUANTITIES:
         out[f"{q}_clean"] = grouped[f"{q}_clean"].mean()
         out[f"{q}_bias"] = grouped[f"{q}_error"].mean()
-        out[f"{q}_spread"] = grouped[q].std(ddof=1)
+        out[f"{q}_spread"] = grouped[f"{q}_error"].std(ddof=1)
     return pd.DataFrame(out)
 
 
@@ -151,7 +152,8 @@ def markdown(summary: pd.DataFrame, runs: int) -> str:
         "| noise | SNR [dB] | method | resonance bias ± spread [Hz] | damping bias ± spread "
         "| gain bias ± spread [m/s/V] |\n|---|---|---|---|---|---|"
     )
-    lines = [f"{runs} runs per row; bias = mean(estimate - reference), spread = std.", "", head]
+    legend = "bias = mean(estimate - reference), spread = std(estimate - reference)"
+    lines = [f"{runs} runs per row; {legend}.", "", head]
     for (color, snr, method), row in summary.iterrows():
         cells = [f"{row[f'{q}_bias']:+.3g} ± {row[f'{q}_spread']:.3g}" for q in QUANTITIES]
         lines.append(f"| {color} | {snr:g} | {method} | " + " | ".join(cells) + " |")

@@ -139,7 +139,7 @@ def test_data_errors_are_one_line_and_exit_1(
     )
     assert code == 1
     assert err.strip().splitlines() == [
-        "feeddrive: error: column(s) 'x_p' not in the data; columns are 't', 'vrv', 'v_p'"
+        f"feeddrive: error: {csv_file}: no column 'x_p'; columns are 't', 'vrv', 'v_p'"
     ]
     jitter = _frame()
     jitter.loc[7, "t"] += 1e-4
@@ -149,11 +149,18 @@ def test_data_errors_are_one_line_and_exit_1(
         monkeypatch, capsys, "identify", str(bad), "--input", "vrv", "--output", "v_p"
     )
     assert code == 1 and "is not uniform at row 7" in err
+    (tmp_path / "x.mat").write_text("not a MAT file")
     code, err = _run_main(
         monkeypatch, capsys, "identify", str(tmp_path / "x.mat"), "--input", "u", "--output", "y"
     )
-    assert code == 1 and "unknown suffix '.mat'" in err
+    assert code == 1 and "not a readable MAT file" in err
     code, err = _run_main(
         monkeypatch, capsys, "identify", str(tmp_path / "none.csv"), "--input", "u", "--output", "y"
     )
     assert code == 1 and "no such file" in err
+    code, err = _run_main(  # an output that cannot be written: one line too, no traceback
+        monkeypatch, capsys, "identify", str(csv_file), "--input", "vrv", "--output", "v_p",
+        "--json", str(tmp_path / "missing" / "r.json"),
+    )
+    assert code == 1 and "Traceback" not in err
+    assert err.strip().splitlines()[-1].startswith("feeddrive: error: ")

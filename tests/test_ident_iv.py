@@ -59,7 +59,8 @@ def test_scan_with_iv_uses_the_iv_models():
     data = record(20.0, "colored")
     with pytest.warns(ConvergenceWarning, match="IV: not converged"):  # orders 1 and 3
         scan = order_scan(data, orders=range(1, 4), method="iv")
-    np.testing.assert_allclose(scan.models[2].a, IV(order=2, delay=1).fit(data).model_.a)
+    # the same rows for every order ("skip"): order 2 drops the first sample that order 3 needs
+    np.testing.assert_allclose(scan.models[2].a, IV(order=2, delay=1).fit(data[1:]).model_.a)
     assert scan.method == "iv" and scan.to_dict()["method"] == "iv"
     assert {"prediction_error", "white", "whiteness_statistic"} <= set(scan.table.columns)
 

@@ -41,8 +41,9 @@ def test_ls_bias_grows_as_the_snr_falls(summary, color, quantity):
 def test_consistent_methods_keep_their_bias_within_their_spread(summary, method, color, quantity):
     for snr in (40.0, 30.0, 20.0):
         row = summary.loc[(color, snr, method)]
-        # the standard error of the mean of RUNS runs is spread/sqrt(RUNS): allow 2 spreads
-        assert abs(row[f"{quantity}_bias"]) <= 2 * row[f"{quantity}_spread"], (snr, row)
+        # spread: std of (estimate - the run's clean reference). Worst case measured over
+        # 100 runs: ARMAX's gain at 20 dB white noise, 1.2 spreads (LS: 12 spreads)
+        assert abs(row[f"{quantity}_bias"]) <= 1.5 * row[f"{quantity}_spread"], (snr, row)
 
 
 def test_noise_aware_methods_beat_ls_at_20_db(summary):

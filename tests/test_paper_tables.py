@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import linear_sum_assignment
 from typer.testing import CliRunner
 
 from feeddrive.cli._app import app
@@ -15,6 +14,7 @@ from feeddrive.paper import (
     TABLE2,
     Experiment,
     comparison,
+    pole_distances,
     printed_recommendation,
     printed_roots,
     printed_table,
@@ -34,11 +34,7 @@ def table2() -> OrderScan:
 
 
 def _pole_distances(scan: OrderScan, exp: Experiment, order: int) -> np.ndarray:
-    """Distances between the simulated and the printed poles, paired to minimise the total."""
-    ours, theirs = scan.models[order].poles, printed_roots(exp, order)[0]
-    dist = np.abs(np.subtract.outer(ours, theirs))
-    rows, cols = linear_sum_assignment(dist)
-    return dist[rows, cols]
+    return pole_distances(scan.models[order].poles, printed_roots(exp, order)[0])
 
 
 # ----------------------------------------------------------- the paper's own figures

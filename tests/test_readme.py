@@ -29,4 +29,5 @@ def test_readme_command_lines_run(tmp_path, monkeypatch):
     for line in lines:
         result = runner.invoke(app, shlex.split(line)[1:])
         assert result.exit_code == 0, (line, result.output)
-    assert (tmp_path / "result.json").exists() and (tmp_path / "reproduction" / "report.html").exists()
+    assert (tmp_path / "result.json").exists()
+    assert (tmp_path / "reproduction" / "report.html").exists()

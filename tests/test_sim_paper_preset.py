@@ -5,7 +5,7 @@ import pytest
 
 from feeddrive import arx, signals
 from feeddrive.data import IOData
-from feeddrive.paper import TABLE1, TABLE2, printed_roots
+from feeddrive.paper import TABLE1, TABLE2, pole_distances, printed_roots
 from feeddrive.sensitivity import line_phase_sensitivity
 from feeddrive.sim import FeedDrive
 
@@ -46,7 +46,7 @@ def _poles(exp, drive):
 
 
 def _distances(found, printed):
-    return np.array([np.min(np.abs(found - z)) for z in printed])
+    return pole_distances(found, printed)
 
 
 def test_table1_poles(drive):

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import linear_sum_assignment
 
 from feeddrive import signals
 from feeddrive.data import IOData
@@ -34,6 +35,7 @@ __all__ = [
     "printed_roots",
     "printed_recommendation",
     "comparison",
+    "pole_distances",
 ]
 
 CM_PER_M = 100.0
@@ -136,6 +138,20 @@ def printed_roots(exp: Experiment, order: int) -> tuple[np.ndarray, np.ndarray]:
         return np.array(out, dtype=complex)
 
     return expand(table["poles"][str(order)]), expand(table["zeros"][str(order)])
+
+
+def pole_distances(ours: np.ndarray, printed: np.ndarray) -> np.ndarray:
+    """Distance of each printed pole to the identified pole it is paired with.
+
+    Each printed pole gets its own identified pole, paired to minimise the total
+    distance (so two printed poles never share one), as the tests and the report
+    measure agreement with the paper. ``ours`` and ``printed`` hold complex poles.
+    """
+    cost = np.abs(np.asarray(printed)[:, None] - np.asarray(ours)[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    out = np.empty(cost.shape[0])
+    out[rows] = cost[rows, cols]
+    return out
 
 
 def _error_columns(exp: Experiment) -> tuple[str, str]:

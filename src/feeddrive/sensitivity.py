@@ -17,7 +17,7 @@ import pandas as pd
 from feeddrive import signals
 from feeddrive.data import IOData
 from feeddrive.ident import arx
-from feeddrive.paper import TABLE1, Experiment, printed_roots
+from feeddrive.paper import TABLE1, Experiment, pole_distances, printed_roots
 from feeddrive.sim import FeedDrive
 
 __all__ = ["line_phase_sensitivity"]
@@ -49,7 +49,8 @@ def line_phase_sensitivity(
         One row per phase: ``phase`` [rad], ``pole_1 .. pole_m`` (sorted by
         angle, then magnitude), ``resonance_hz`` and ``resonance_damping`` of
         the complex pair with the largest magnitude, and ``max_pole_distance``,
-        the largest distance from a printed pole to its nearest identified one.
+        the largest distance from a printed pole to the identified one it is
+        paired with (:func:`feeddrive.paper.pole_distances`).
     """
     drive = FeedDrive.paper() if drive is None else drive
     phases = np.linspace(0.0, np.pi, 12, endpoint=False) if phases is None else phases
@@ -76,6 +77,6 @@ def line_phase_sensitivity(
             row["resonance_damping"] = float(table["damping"].to_numpy(dtype=float)[top])
         else:
             row["resonance_hz"] = row["resonance_damping"] = float("nan")
-        row["max_pole_distance"] = float(max(np.min(np.abs(poles - z)) for z in printed))
+        row["max_pole_distance"] = float(pole_distances(poles, printed).max())
         rows.append(row)
     return pd.DataFrame(rows)

@@ -26,6 +26,6 @@ def main() -> None:
     """Entry point of the ``feeddrive`` console script."""
     try:
         app()
-    except FeedDriveError as exc:
+    except (FeedDriveError, OSError) as exc:  # bad data, or a file that cannot be read/written
         print(f"feeddrive: error: {exc}", file=sys.stderr)
         sys.exit(1)

@@ -7,17 +7,15 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Literal
 
-import pandas as pd
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from feeddrive import io as fio
-from feeddrive.data import IOData
-from feeddrive.exceptions import DataError
 from feeddrive.ident import OrderScan, order_scan
 from feeddrive.ident.summary import scan_cells
+from feeddrive.preprocess import merge
 
 from ._app import app
 
@@ -32,14 +30,6 @@ class Method(StrEnum):
     iv = "iv"
     armax = "armax"
     oe = "oe"
-
-
-def read_frame(path: Path) -> pd.DataFrame:
-    """Read a CSV or Parquet table (by suffix) into a DataFrame in SI, by feeddrive.io."""
-    suffix = path.suffix.lower()
-    if suffix not in (".csv", ".parquet", ".pq"):
-        raise DataError(f"{path}: unknown suffix {suffix!r}, give a .csv or .parquet file")
-    return fio.read_frame(path)
 
 
 def parse_orders(text: str) -> range:
@@ -91,7 +81,7 @@ def verdict_table(scan: OrderScan) -> Table:
 
 @app.command()
 def identify(
-    file: Annotated[Path, typer.Argument(help="CSV or Parquet file, one row per sample.")],
+    file: Annotated[Path, typer.Argument(help="Record: CSV, Parquet, MAT, HDF5, .dat.")],
     input: Annotated[str, typer.Option("--input", help="Input column.")],
     output: Annotated[str, typer.Option("--output", help="Output column.")],
     dt: Annotated[
@@ -120,7 +110,9 @@ def identify(
 ) -> None:
     """Fit pulse transfer functions of several orders, run the order tests, recommend an order."""
     scan_orders, scan_delay = parse_orders(orders), parse_delay(delay)
-    data = IOData.from_frame(read_frame(file), input=input, output=output, dt=dt)
+    data = fio.read(file, input=input, output=output, dt=dt)
+    if isinstance(data, list):  # one record per experiment: fitted together, never across
+        data = merge(data)
     err = Console(stderr=True)
     err.print(
         f"identify: {len(data)} samples, dt = {data.dt:g} s, orders {orders}, delay {delay}, "

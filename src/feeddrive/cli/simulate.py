@@ -145,7 +145,7 @@ def simulate(
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise ParameterError(f"--out {out}: the suffix must be .csv or .parquet")
     drive = FeedDrive.paper(amplifier=amplifier)
-    t_end = dt * (samples - 1)
+    t_end = dt * samples  # a signal without --width lasts through the last sample
     sig = build_signal(signal.value, amplitude, start, width, seed,
                        dt if bit_time is None else bit_time, f0, f1, t_end)
     kwargs = {input.value: sig}

@@ -342,7 +342,9 @@ def order_scan(
             rss = pe_sse = fac.rss(p)
             resid = _equation_error(models[m], parts, fac.k0)
         else:  # one experiment only (the estimators check it)
-            est = estimator(order=m, delay=d, initial=initial).fit(data)
+            # the same rows for every order: with "skip", order m starts where order hi does
+            rows_m = data if initial == "zero" else data[hi - m :]
+            est = estimator(order=m, delay=d, initial=initial).fit(rows_m)
             models[m] = est.model_
             resid = est.resid_[-fac.n_rows :]
             eq = _equation_error(est.model_, parts, fac.k0)

@@ -25,13 +25,19 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import linear_sum_assignment
 
 from feeddrive import signals
 from feeddrive.data import IOData
 from feeddrive.ident import OrderScan
 from feeddrive.ident.model import PulseTransferFunction
-from feeddrive.paper import EXPERIMENTS, Experiment, paper_tables, printed_roots, printed_table
+from feeddrive.paper import (
+    EXPERIMENTS,
+    Experiment,
+    paper_tables,
+    pole_distances,
+    printed_roots,
+    printed_table,
+)
 from feeddrive.plot import Plot, plot_residuals, plot_response
 from feeddrive.report.html import Section, Table, write_page
 from feeddrive.report.sections import (
@@ -91,16 +97,8 @@ PRINTED = (
 
 
 def pole_distance(ours: np.ndarray, paper: np.ndarray) -> float:
-    """Largest distance between matched poles (each paper pole to one of ours, least total).
-
-    Parameters
-    ----------
-    ours, paper : ndarray of complex
-        Poles in the z-plane, the same number of each.
-    """
-    cost = np.abs(np.asarray(paper)[:, None] - np.asarray(ours)[None, :])
-    rows, cols = linear_sum_assignment(cost)
-    return float(cost[rows, cols].max())
+    """Largest distance between paired poles (:func:`feeddrive.paper.pole_distances`)."""
+    return float(pole_distances(ours, paper).max())
 
 
 def paper_reference(exp: Experiment) -> pd.DataFrame:
