@@ -34,7 +34,10 @@ def setup() -> None:
         return
     if not PY.exists():
         print("creating .venv ...", file=sys.stderr)
-        venv.EnvBuilder(with_pip=True).create(VENV)
+        try:
+            venv.EnvBuilder(with_pip=True).create(VENV)
+        except (OSError, subprocess.CalledProcessError) as exc:
+            sys.exit(f"could not create .venv ({exc}); on Debian/Ubuntu: apt install python3-venv")
     print("installing feeddrive and its dependencies into .venv ...", file=sys.stderr)
     subprocess.run([str(PY), "-m", "pip", "install", "-q", "--upgrade", "pip"], check=True)
     subprocess.run([str(PY), "-m", "pip", "install", "-q", "-e", f"{ROOT}[test]"], check=True)

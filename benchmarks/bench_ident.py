@@ -124,9 +124,15 @@ def main() -> None:
             lambda: feeddrive_scan(data), args.repeat
         )
         times["(a) numpy regressor + lstsq per order"] = best_of(lambda: numpy_lstsq(u, y), 1)
-        if not args.skip_libraries:
-            times["(b) sysidentpy FROLS, all terms"] = best_of(lambda: sysidentpy_fits(u, y), 1)
-            times["(c) statsmodels ARDL"] = best_of(lambda: statsmodels_fits(u, y), 1)
+        if not args.skip_libraries:  # optional: pip install sysidentpy statsmodels
+            for name, fits in (
+                ("(b) sysidentpy FROLS, all terms", sysidentpy_fits),
+                ("(c) statsmodels ARDL", statsmodels_fits),
+            ):
+                try:
+                    times[name] = best_of(lambda fits=fits: fits(u, y), 1)
+                except ImportError as exc:
+                    print(f"  skipped {name}: {exc} (pip install sysidentpy statsmodels)")
         rls = RecursiveLeastSquares(order=3, delay=0, alpha=1e6)
         t_rls = best_of(lambda: rls.fit(data), args.repeat)
     ours = times["feeddrive order_scan 1-10, every test"]

@@ -13,9 +13,10 @@ estimate minus the reference (so the table shows what the noise does, not
 the approximation of a high-order drive by a low-order model); the spread is
 the standard deviation of the same differences (the scatter the noise
 causes). The quantities are the frequency [Hz] and damping of the
-least-damped complex pole pair (the resonance) and the steady-state gain B(1)/A(1) [m/s per V]. The resonance of a noisy model
-is its complex pair nearest in frequency to the clean model's resonance (a
-noisy fit may place a spurious lightly damped pair elsewhere).
+least-damped complex pole pair (the resonance) and the steady-state gain
+B(1)/A(1) [m/s per V]. The resonance of a noisy model is its complex pair
+nearest in frequency to the clean model's resonance (a noisy fit may place a
+spurious lightly damped pair elsewhere).
 
     python scripts/noise_monte_carlo.py [--runs 100] [--out docs/noise.md]
 

@@ -57,7 +57,7 @@ def test_integrator_agrees_with_solve_ivp_reference(paper, kind):
     assert np.max(np.abs(rec["i_a"] - ref["i_a"])) / np.max(np.abs(ref["i_a"])) < 1e-3
 
 
-def test_scr_fires_at_most_once_per_half_cycle_and_delays_at_most_833ms(paper):
+def test_a_command_step_takes_effect_within_one_half_cycle(paper):
     """A step right after a firing takes effect within one half-cycle (8.33 ms)."""
     rec = paper.simulate(vrv=signals.step(1.0, start=0.001), dt=1e-4, samples=200, line_phase=0.0)
     moving = np.flatnonzero(np.abs(rec["i_a"]) > 1e-9)
@@ -72,11 +72,13 @@ def test_dual_converter_drives_both_directions(paper):
     assert up["i_a"].max() > 10 and down["i_a"].min() < -10
 
 
-def test_slide_sticks_below_breakaway_force(paper):
-    """A load below static friction (with no drive action) leaves the slide at rest."""
+def test_slide_sticks_below_breakaway_force_and_slides_above_it(paper):
+    """A load below static friction leaves the slide at rest; 1.5 times it moves the slide."""
     p = paper.params
     rec = FeedDrive(p).simulate(fl=signals.step(0.5 * p.Fs), dt=DT, samples=50)
     assert np.all(rec["x_p"] == 0.0) and np.all(rec["v_p"] == 0.0)
+    rec = FeedDrive(p).simulate(fl=signals.step(1.5 * p.Fs), dt=DT, samples=50)
+    assert rec["v_p"][1] > 0.0 and rec["x_p"][-1] > 0.0
 
 
 def test_record_frame_and_files(paper, tmp_path):
