@@ -93,11 +93,19 @@ def reference_voltage(
 
 
 @_jit
-def control_voltage(t: float, x: np.ndarray, p: tuple, opts: tuple, u0: tuple, u1: tuple) -> float:
-    """SCR control voltage V_c [V]: compensator output with current-limit foldback."""
+def velocity_error_and_lag(
+    t: float, x: np.ndarray, p: tuple, opts: tuple, u0: tuple, u1: tuple
+) -> tuple[float, float]:
+    """Velocity-loop error e = V_rv - Ktac omega [V] and the lag stage's output [V]."""
     e = reference_voltage(t, x, p, opts, u0, u1) - p[P_KTAC] * x[X_W]
     r1 = p[P_TAU1] / p[P_TAU2]
-    lag = r1 * e + (1.0 - r1) * x[X_Z1]
+    return e, r1 * e + (1.0 - r1) * x[X_Z1]
+
+
+@_jit
+def control_voltage(t: float, x: np.ndarray, p: tuple, opts: tuple, u0: tuple, u1: tuple) -> float:
+    """SCR control voltage V_c [V]: compensator output with current-limit foldback."""
+    lag = velocity_error_and_lag(t, x, p, opts, u0, u1)[1]
     r3 = p[P_TAU3] / p[P_TAU4]
     lead = r3 * lag + (1.0 - r3) * x[X_Z2]
     vc = p[P_KV] * lead
@@ -168,10 +176,8 @@ def rhs(
 ) -> None:
     """Time derivative of the state in the current mode, written into ``dx``."""
     alpha_r = p[P_LEAD] / (2.0 * math.pi)
-    e = reference_voltage(t, x, p, opts, u0, u1) - p[P_KTAC] * x[X_W]
+    e, lag = velocity_error_and_lag(t, x, p, opts, u0, u1)
     dx[X_Z1] = (e - x[X_Z1]) / p[P_TAU2]
-    r1 = p[P_TAU1] / p[P_TAU2]
-    lag = r1 * e + (1.0 - r1) * x[X_Z1]
     dx[X_Z2] = (lag - x[X_Z2]) / p[P_TAU4]
     if opts[O_IDEAL] != 0.0 or mode[M_COND] == 1:
         va = armature_voltage(t, x, mode, p, opts, u0, u1)
