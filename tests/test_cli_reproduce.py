@@ -122,9 +122,10 @@ def test_the_response_error_is_the_order_scans(rep: Reproduction) -> None:
         assert run.validations[figure].response_error == pytest.approx(expected, rel=1e-9)
 
 
-# Known gap of the paper preset (docs/simulator.md): its order-3 model, fitted on the
-# step, keeps ringing (damping 0.007) after the pulses, while the drive's slide stops on
-# its Coulomb friction; measured: RMS error 78 % (rect) and 82 % (tri) of the RMS signal,
+# Known gap of the paper preset (docs/simulator.md): its velocity loop is unstable with
+# the SCR's dead time, so the drive's resonance rings, bounded by the firing, and the
+# order-3 model fitted on that step follows neither it nor the slide stopping on its
+# friction after a pulse; measured: RMS error 78 % (rect) and 82 % (tri) of the RMS signal,
 # 22 and 8 sign disagreements. strict: the mark must go the day a preset reaches the bar.
 @pytest.mark.xfail(strict=True, reason="preset: pulse RMS errors 78 % and 82 % of the signal")
 @pytest.mark.parametrize("figure", sorted(PULSES))

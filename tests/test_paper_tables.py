@@ -71,9 +71,10 @@ def test_table2_order4_poles(table2: OrderScan) -> None:
 
 
 # Known gaps of the paper preset (docs/simulator.md, "What the preset does not reach"):
-# with the rectified-sine SCR model and a plausible choke the 120 Hz current ripple
-# (22 A rms) leaves Table 1's order-3 equation error 26x the paper's, and the order-4
-# model spends its extra pole pair on that ripple instead of cancelling it.
+# its velocity loop is unstable with the SCR's dead time, so the resonance keeps ringing
+# (bounded by the firing), and the 120 Hz current ripple adds to it: Table 1's order-3
+# equation error is 26x the paper's, and the order-4 model spends its extra pole pair
+# on the ringing instead of cancelling it.
 # strict: these turn into failures the day a preset reaches them, so the marks go.
 @pytest.mark.xfail(strict=True, reason="preset: order-3 equation error 26x the paper's")
 def test_table1_order3_errors_within_a_factor_3_of_the_paper(table1: OrderScan) -> None:
