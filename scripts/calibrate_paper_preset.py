@@ -21,6 +21,7 @@ import numpy as np
 from scipy import optimize
 
 from feeddrive import signals
+from feeddrive.ident.criteria import a_tilde
 from feeddrive.paper import TABLE1, TABLE2, printed_roots
 from feeddrive.sim import DriveParams, FeedDrive
 from feeddrive.sim.presets import PAPER_SPEED_PER_VOLT, ktac_for_speed, paper_params
@@ -54,8 +55,8 @@ def match(found: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def _a_tilde(a: np.ndarray, b: np.ndarray, d: int) -> float:
-    bb = np.concatenate([np.zeros(d), b])
-    return float(np.arange(bb.size) @ bb / bb.sum() - np.arange(a.size) @ a / a.sum())
+    """A-tilde of ``ls_fit``'s polynomials (``b`` starts at lag ``d``)."""
+    return a_tilde(a, np.concatenate([np.zeros(d), b]))
 
 
 def experiments(params: DriveParams, line_phase: float = 0.0) -> dict[str, object]:

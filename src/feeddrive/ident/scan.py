@@ -373,11 +373,10 @@ def order_scan(
     stats = pd.DataFrame(rows)
     stats["response_sse"] = sum(
         criteria.free_run_sse(a_t, b_t, part.u, part.y, fac.k0)
-        for part in data.experiments()
-        if len(part) > fac.k0
+        for part in parts
     )
     stats["step_change"] = criteria.step_changes(a_t, b_t, fac.n_rows)
-    y_rows = np.concatenate([part.y[fac.k0 :] for part in data.experiments()])
+    y_rows = np.concatenate([part.y[fac.k0 :] for part in parts])
     return OrderScan(
         data=data,
         orders=orders,
