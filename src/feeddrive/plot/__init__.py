@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from feeddrive.plot._figure import Curve, Plot
 from feeddrive.plot.bode import plot_bode, resonance
+from feeddrive.plot.closed_loop import plot_closed_loop
 from feeddrive.plot.orders import plot_order_tests
 from feeddrive.plot.pzmap import plot_pole_zero
 from feeddrive.plot.residuals import plot_residuals
@@ -23,6 +24,7 @@ __all__ = [
     "gain_unit",
     "parameter_text",
     "plot_bode",
+    "plot_closed_loop",
     "plot_order_tests",
     "plot_pole_zero",
     "plot_residuals",

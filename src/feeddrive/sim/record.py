@@ -28,6 +28,7 @@ UNITS: dict[str, str] = {
     "v_a": "V",
     "v_c": "V",
     "alpha": "rad",
+    "x_r": "m",
 }
 
 #: the columns ``feeddrive simulate`` writes (a contract of the CLI)

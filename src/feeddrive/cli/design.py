@@ -1,0 +1,169 @@
+"""``feeddrive design``: a digital position controller from an identification, verified."""
+
+from __future__ import annotations
+
+import json
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import Progress
+from rich.table import Table
+
+from feeddrive.design import DesignSpec
+from feeddrive.design.plant import OutputKind
+from feeddrive.design.report import FIGURE_ROWS, design_sections
+from feeddrive.design.result import DesignResult, design_and_verify
+from feeddrive.exceptions import DataError, ParameterError
+from feeddrive.report import write_page
+from feeddrive.report.result import IdentificationResult, load_result
+from feeddrive.sim import DriveParams, FeedDrive
+
+from ._app import app
+from .report import output_folder
+
+
+class DesignMethod(StrEnum):
+    place = "place"
+    lq = "lq"
+
+
+class Output(StrEnum):
+    auto = "auto"
+    velocity = "velocity"
+    position = "position"
+
+
+def output_kind(result: IdentificationResult, given: Output) -> OutputKind:
+    """What the result's model outputs: as given, else from its output column or unit."""
+    if given is not Output.auto:
+        return given.value  # type: ignore[return-value]
+    source = result.raw.get("data") or {}
+    unit, name = str(source.get("output_unit", "")), str(source.get("output", ""))
+    if unit == "m/s" or name in ("v_p", "omega_m"):
+        return "velocity"
+    if unit == "m" or name == "x_p":
+        return "position"
+    raise DataError(
+        f"{result.path.name} does not say whether its output is a velocity or a position "
+        f"(output {name!r}, unit {unit!r}): give --output velocity|position"
+    )
+
+
+def result_drive(result: IdentificationResult) -> FeedDrive:
+    """The drive a result names under ``"drive": {"params": {...}, "amplifier": ...}``,
+    else the paper preset."""
+    named = result.raw.get("drive")
+    if not named:
+        return FeedDrive.paper()
+    try:
+        params = DriveParams(**named["params"])
+    except (KeyError, TypeError) as exc:
+        raise DataError(
+            f"{result.path.name}: 'drive' is not a drive's parameters ({exc})"
+        ) from None
+    return FeedDrive(params, amplifier=str(named.get("amplifier", "scr")))
+
+
+def figures_table(res: DesignResult) -> Table:
+    """Baseline and design figures as a rich table."""
+    table = Table(title="Closed loop on the nonlinear drive")
+    for col in ("figure", "baseline", "design"):
+        table.add_column(col, justify="left" if col == "figure" else "right")
+    b, d = res.baseline_run.figures, res.design_run.figures
+    for name, (label, factor) in FIGURE_ROWS.items():
+        cells = [getattr(f, name) * factor for f in (b, d)]
+        table.add_row(label, *(f"{v:.4g}" for v in cells))
+    table.add_row("stable", str(b.stable), str(d.stable))
+    return table
+
+
+def write_json(doc: dict[str, Any], path: Path) -> None:
+    """The result as JSON (``-``: stdout)."""
+    text = json.dumps(doc, indent=2, allow_nan=False)
+    if str(path) == "-":
+        typer.echo(text)
+    else:
+        path.write_text(text + "\n", encoding="utf-8")
+
+
+@app.command()
+def design(
+    result: Annotated[Path, typer.Argument(help="Result JSON of 'feeddrive identify --json'.")],
+    order: Annotated[
+        int | None, typer.Option("--order", help="Model order (default: the recommended one).")
+    ] = None,
+    method: Annotated[
+        DesignMethod, typer.Option("--method", help="Pole placement or LQ.")
+    ] = DesignMethod.place,
+    monte_carlo: Annotated[
+        int, typer.Option("--monte-carlo", help="Perturbed drives of the robustness check.")
+    ] = 100,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the robustness check.")] = 0,
+    out: Annotated[Path | None, typer.Option("--out", help="Folder for report.html.")] = None,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Write the design as JSON here ('-': stdout).")
+    ] = None,
+    output: Annotated[
+        Output, typer.Option("--output", help="The model's output (auto: from the result).")
+    ] = Output.auto,
+    bandwidth: Annotated[
+        float | None,
+        typer.Option("--bandwidth", help="Dominant frequency as a fraction of the resonance."),
+    ] = None,
+    dt: Annotated[
+        float | None,
+        typer.Option("--dt", help="Controller sampling interval [s]; must be the model's."),
+    ] = None,
+) -> None:
+    """Design a digital position controller from an identified model and verify it on the
+    nonlinear drive against the proportional baseline."""
+    if monte_carlo < 0:
+        raise ParameterError(f"--monte-carlo {monte_carlo}: give a number of drives >= 0")
+    loaded = load_result(result)
+    models = loaded.models
+    m = loaded.recommended_order if order is None else order
+    if m not in models:
+        raise DataError(f"{result.name} has no order {m} (orders {sorted(models)})")
+    model = models[m]
+    if dt is not None and abs(dt - model.dt) > 1e-9 * model.dt:
+        raise ParameterError(
+            f"--dt {dt} s does not match the model's sampling interval {model.dt} s: "
+            "identify at the controller's interval"
+        )
+    spec = DesignSpec() if bandwidth is None else DesignSpec(bandwidth_fraction=bandwidth)
+    err = Console(stderr=True)
+    with Progress(console=err, transient=True) as bar:
+        task = bar.add_task("robustness check", total=max(monte_carlo, 1))
+        res = design_and_verify(
+            model,
+            output=output_kind(loaded, output),
+            method=method.value,  # type: ignore[arg-type]
+            spec=spec,
+            drive=result_drive(loaded),
+            runs=monte_carlo,
+            seed=seed,
+            progress=lambda i: bar.update(task, completed=i),
+        )
+    err.print(figures_table(res))
+    if res.monte_carlo is not None:
+        mc = res.monte_carlo
+        err.print(f"robustness: {mc.stable} of {mc.runs} perturbed drives stable")
+    if out is not None:
+        folder = output_folder(out)
+        sections, plots = design_sections(res)
+        for name, plot in plots.items():
+            plot.save(folder / f"design_{name}.png")
+        page = write_page(
+            folder / "report.html",
+            f"feeddrive controller design: {result.name}",
+            sections,
+            subtitle=f"order {m}, {method.value}",
+        )
+        err.print(f"wrote {page}")
+    if json_out is not None:
+        write_json(res.to_dict(), json_out)
+        if str(json_out) != "-":
+            err.print(f"wrote {json_out}")

@@ -1,0 +1,20 @@
+"""Controller design from identified models, verified on the nonlinear drive."""
+
+from feeddrive.design.controller import (
+    DesignSpec,
+    DesignWarning,
+    DigitalController,
+    proportional,
+    state_feedback,
+)
+from feeddrive.design.plant import DesignPlant, design_plant
+
+__all__ = [
+    "DesignPlant",
+    "design_plant",
+    "DesignSpec",
+    "DesignWarning",
+    "DigitalController",
+    "proportional",
+    "state_feedback",
+]

@@ -1,0 +1,118 @@
+"""From an identified model to a verified controller: one call, one result.
+
+:func:`design_and_verify` designs the model-based controller and the
+baseline proportional loop, runs both through the step, ramp and load
+experiments on the nonlinear drive, and (optionally) checks the design's
+robustness over perturbed drives. :meth:`DesignResult.to_dict` is the JSON
+of ``feeddrive design --json`` (a contract)::
+
+    {"controller": {"dt": s, "method": str, ...gains...},
+     "baseline": FIGURES, "design": FIGURES,
+     "monte_carlo": {"runs": int, "stable": int, "design": FIGURES_SPREAD}}
+
+with FIGURES the five figures of :data:`feeddrive.design.verify.FIGURES`
+(plus ``static_stiffness`` and ``stable``) and FIGURES_SPREAD each figure's
+mean, std, min and max over the stable runs. Beside them: the baseline
+controller, each loop's margins on the model, the model and the drive.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from feeddrive.design.analysis import Margins, margins
+from feeddrive.design.controller import (
+    DesignSpec,
+    DigitalController,
+    Method,
+    proportional,
+    state_feedback,
+)
+from feeddrive.design.plant import OutputKind, design_plant
+from feeddrive.design.verify import MonteCarlo, Verification, monte_carlo, verify
+from feeddrive.ident.model import PulseTransferFunction
+from feeddrive.sim.drive import FeedDrive
+
+__all__ = ["DesignResult", "design_and_verify"]
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """A model-based controller and the baseline, verified on one drive."""
+
+    design: DigitalController
+    baseline: DigitalController
+    design_run: Verification
+    baseline_run: Verification
+    monte_carlo: MonteCarlo | None
+    drive: FeedDrive
+
+    @property
+    def design_margins(self) -> Margins:
+        """The design's margins on the model."""
+        return margins(self.design)
+
+    @property
+    def baseline_margins(self) -> Margins:
+        """The baseline's margins on the model."""
+        return margins(self.baseline)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``feeddrive design --json`` document (see the module docstring)."""
+        mc = self.monte_carlo
+        model = self.design.plant.model
+        return {
+            "controller": self.design.to_dict(),
+            "baseline": self.baseline_run.figures.to_dict(),
+            "design": self.design_run.figures.to_dict(),
+            "monte_carlo": mc.to_dict()
+            if mc is not None
+            else {"runs": 0, "stable": 0, "design": {}},
+            "baseline_controller": self.baseline.to_dict(),
+            "margins": {
+                "design": self.design_margins.to_dict(),
+                "baseline": self.baseline_margins.to_dict(),
+            },
+            "model": {**model.to_dict(), "order": model.order, "output": self.design.plant.output},
+            "drive": {"amplifier": self.drive.amplifier, "params": self.drive.params.to_dict()},
+        }
+
+
+def design_and_verify(
+    model: PulseTransferFunction,
+    *,
+    output: OutputKind = "velocity",
+    method: Method = "place",
+    spec: DesignSpec | None = None,
+    drive: FeedDrive | None = None,
+    runs: int = 100,
+    seed: int = 0,
+    progress: Callable[[int], None] | None = None,
+) -> DesignResult:
+    """Design from ``model``, verify the design and the baseline on ``drive``.
+
+    Parameters
+    ----------
+    model : PulseTransferFunction
+        Identified V_rv to slide velocity (or position, with ``output="position"``).
+    output : {"velocity", "position"}
+    method : {"place", "lq"}
+    spec : DesignSpec, optional
+        Design choices (defaults derived from the model).
+    drive : FeedDrive, optional
+        The drive to verify on (default: the paper preset).
+    runs : int
+        Drives of the robustness check (0: none).
+    seed : int
+        Seed of the robustness check.
+    progress : callable, optional
+        Called with the number of robustness runs done.
+    """
+    drive = drive or FeedDrive.paper()
+    plant = design_plant(model, output)
+    design = state_feedback(plant, method, spec)
+    baseline = proportional(plant)
+    mc = monte_carlo(design, drive, runs=runs, seed=seed, progress=progress) if runs else None
+    return DesignResult(design, baseline, verify(design, drive), verify(baseline, drive), mc, drive)
