@@ -127,12 +127,16 @@ def test_design_follows_steps_and_ramps_on_its_model(plant):
     ramp2 = _closed_loop_step(
         no_ff, [lambda t: v * t, lambda t: v * np.ones_like(t), lambda t: v / DT * (t == 0)]
     )
-    # both type-2 loops end on the ramp (to 0.01 um); the feedforward gets there sooner
+    # with the feedforward the model ends on the ramp (to 0.01 um); without it the leaky
+    # integral leaves the type-1 loop's constant following error
     assert np.max(np.abs(ramp[-100:] - v * t[-100:])) < 1e-8
-    assert np.max(np.abs(ramp2[-100:] - v * t[-100:])) < 1e-8
-    iae = np.sum(np.abs(ramp - v * t)) * DT
-    iae2 = np.sum(np.abs(ramp2 - v * t)) * DT
-    assert iae < 0.6 * iae2  # measured: 0.50
+    lag = ramp2[-100:] - v * t[-100:]
+    assert np.ptp(lag) < 1e-8 and -lag[-1] > 1e-4
+    pure = state_feedback(plant, "place", DesignSpec(feedforward="none", integral_time=math.inf))
+    ramp3 = _closed_loop_step(
+        pure, [lambda t: v * t, lambda t: v * np.ones_like(t), lambda t: v / DT * (t == 0)]
+    )
+    assert np.max(np.abs(ramp3[-100:] - v * t[-100:])) < 1e-8  # a pure integral: type 2
 
 
 def test_lq_gain_is_the_riccati_solution_at_the_tuned_weight(plant):
@@ -140,7 +144,8 @@ def test_lq_gain_is_the_riccati_solution_at_the_tuned_weight(plant):
     lq = c.choices["lq"]
     A, B, C = plant.ss.A, plant.ss.B, plant.ss.C
     n = A.shape[0]
-    Aa = np.block([[A, np.zeros((n, 1))], [-DT * C, np.ones((1, 1))]])
+    leak = math.exp(-DT / c.choices["integral_time_s"])
+    Aa = np.block([[A, np.zeros((n, 1))], [-DT * C, np.full((1, 1), leak)]])
     Ba = np.vstack([B, [[0.0]]])
     Ca = np.hstack([C, [[0.0]]])
     ei = np.zeros((1, n + 1))

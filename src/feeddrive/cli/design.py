@@ -9,6 +9,7 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import Progress
 from rich.table import Table
 
@@ -75,7 +76,7 @@ def figures_table(res: DesignResult) -> Table:
     b, d = res.baseline_run.figures, res.design_run.figures
     for name, (label, factor) in FIGURE_ROWS.items():
         cells = [getattr(f, name) * factor for f in (b, d)]
-        table.add_row(label, *(f"{v:.4g}" for v in cells))
+        table.add_row(escape(label), *(f"{v:.4g}" for v in cells))
     table.add_row("stable", str(b.stable), str(d.stable))
     return table
 

@@ -14,11 +14,13 @@ from feeddrive.paper import EXPERIMENTS
 from feeddrive.report.reproduction import reproduce, write_reproduction
 
 from ._app import app
+from .design import figures_table
 from .paper import comparison_table
 from .report import output_folder
 
-#: progress steps: one per experiment, then the two of write_reproduction (page, files)
-STEPS = len(EXPERIMENTS) + 2
+#: progress steps: one per experiment, the controller design, then the two of
+#: write_reproduction (page, files)
+STEPS = len(EXPERIMENTS) + 3
 
 
 @app.command("reproduce")
@@ -55,4 +57,6 @@ def reproduce_command(
                 f"{int((~c.polarity_agrees).sum())} sign disagreements at "
                 f"{c.turning_points.size} turning points"
             )
+    if rep.design is not None:
+        console.print(figures_table(rep.design))
     err.print(f"wrote {paths['report']} and {out}/ in {time.perf_counter() - start:.1f} s")

@@ -18,7 +18,7 @@ extra state per m/s of a steady ramp, so a planned motion (r_p, the
 integral of the planned velocity) is followed with no error on the model,
 while a jump of the reference (a step, which cannot be followed) is turned
 into a trajectory by a critically damped reference model at the loop's
-bandwidth. The integral (leaky with a finite ``integral_time``) acts on the
+bandwidth. The integral, leaky by default (:class:`DesignSpec`), acts on the
 error from that trajectory. ``method="place"`` places the closed-loop poles,
 ``method="lq"`` minimises a quadratic cost whose input weight is tuned to the
 same bandwidth. The baseline is the paper's proportional position loop,
@@ -77,6 +77,12 @@ class DesignSpec:
     resonance_damping : float or None
         Closed-loop damping of the resonance pair; None keeps it where it is
         (the design does not lean on it).
+    integral_time : float or None
+        Time constant of the error integral's leak [s]: x_I decays as
+        exp(-t / integral_time) besides integrating, so the loop is type 2 above
+        1 / integral_time and type 1 below it. A pure integral (inf) hunts on the
+        SCR's small-signal dead zone and on stick-slip; None: 3 / (dominant
+        frequency), which keeps the integral's stiffness where the load acts.
     feedforward : {"acceleration", "velocity", "none"}
         Reference feedforward: planned velocity, plus acceleration, or none.
     poles : tuple of complex or None
@@ -88,7 +94,7 @@ class DesignSpec:
     damping: float = 0.9
     observer_speed: float = 2.0
     resonance_damping: float | None = None
-    integral_time: float = math.inf
+    integral_time: float | None = None
     feedforward: Literal["acceleration", "velocity", "none"] = "acceleration"
     poles: tuple[complex, ...] | None = None
 
@@ -99,6 +105,10 @@ class DesignSpec:
                 raise ParameterError(f"{name} == {value!r}, must be positive")
         if not 0 < self.damping <= 1.5:
             raise ParameterError(f"damping == {self.damping!r}, must be in (0, 1.5]")
+        if self.integral_time is not None and not self.integral_time > 0:
+            raise ParameterError(
+                f"integral_time == {self.integral_time!r}, must be a positive time [s] or inf"
+            )
         if not (math.isfinite(self.observer_speed) and self.observer_speed >= 1):
             raise ParameterError(f"observer_speed == {self.observer_speed!r}, must be >= 1")
         if self.resonance_damping is not None and not 0 < self.resonance_damping < 1:
@@ -193,13 +203,15 @@ class DigitalController:
 
 
 def _plain(value: Any) -> Any:
-    """``value`` with numpy scalars and arrays made plain Python (for JSON)."""
+    """``value`` with numpy scalars and arrays made plain Python, inf and nan None (for JSON)."""
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple | np.ndarray):
         return [_plain(v) for v in value]
     if isinstance(value, np.generic):
-        return value.item()
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     return value
 
 
@@ -507,14 +519,16 @@ def state_feedback(
     dt = plant.dt
     A, C = plant.ss.A, plant.ss.C
     n = A.shape[0]
-    leak = math.exp(-dt / spec.integral_time) if math.isfinite(spec.integral_time) else 1.0
-    Aa, Ba = _augmented(plant, leak)
     targets, choices = _target_poles(plant, spec)
     if spec.poles is not None:
         if len(spec.poles) != n + 1:
             raise ParameterError(f"give {n + 1} poles (plant order {n} plus the integral)")
         targets, choices["poles"] = np.asarray(spec.poles, dtype=complex), "given"
     w_c = 2 * np.pi * choices["bandwidth_hz"]
+    t_i = 3.0 / w_c if spec.integral_time is None else spec.integral_time
+    choices["integral_time_s"] = t_i
+    leak = math.exp(-dt / t_i)
+    Aa, Ba = _augmented(plant, leak)
     if method == "place":
         Ka = _acker(Aa, Ba, targets, "state feedback")
     else:
@@ -530,7 +544,6 @@ def state_feedback(
     ka = plant.lag / plant.velocity_gain if spec.feedforward == "acceleration" else 0.0
 
     ss = _assemble(plant, K, K_I, leak, Mt, Nx, Mx, kv, ka, w_c)
-    choices["integral_time"] = spec.integral_time if math.isfinite(spec.integral_time) else None
     choices["reference_model_rad_s"] = w_c
 
     choices.update({k: v for k, v in asdict(spec).items() if k != "poles"})

@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +28,8 @@ import pandas as pd
 
 from feeddrive import signals
 from feeddrive.data import IOData
+from feeddrive.design.report import design_sections
+from feeddrive.design.result import DesignResult, design_and_verify
 from feeddrive.ident import OrderScan
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.paper import (
@@ -79,6 +81,8 @@ FIGURES: dict[str, dict[str, signals.Signal | None]] = {
 
 #: largest RMS response error, relative to the RMS signal, that a validation passes with
 RELATIVE_ERROR_LIMIT = 0.2
+#: perturbed drives of the controller's robustness check in the reproduction
+DESIGN_RUNS = 100
 
 UNITS_NOTE = (
     "Errors are means of squared errors per sample, in the paper's units. The condition "
@@ -152,9 +156,19 @@ class ExperimentRun:
 
 @dataclass(frozen=True)
 class Reproduction:
-    """Both experiments of the paper, rerun."""
+    """Both experiments of the paper, rerun, and the Table 1 model turned into a controller.
+
+    Attributes
+    ----------
+    runs : tuple of ExperimentRun
+        One per experiment of :data:`feeddrive.paper.EXPERIMENTS`.
+    design : DesignResult or None
+        The position controller designed from the first experiment's chosen model
+        (V_rv to slide velocity), verified on the drive against the baseline.
+    """
 
     runs: tuple[ExperimentRun, ...]
+    design: DesignResult | None = None
 
 
 def _run(exp: Experiment, drive: Any, figures: dict[str, signals.Signal | None]) -> ExperimentRun:
@@ -182,7 +196,7 @@ def reproduce(drive: Any = None, *, progress: Callable[[str], None] | None = Non
         The simulated drive; default ``FeedDrive.paper()``.
     progress : callable, optional
         Called with a short description before each experiment (once per
-        entry of :data:`feeddrive.paper.EXPERIMENTS`).
+        entry of :data:`feeddrive.paper.EXPERIMENTS`) and before the controller design.
 
     Returns
     -------
@@ -196,7 +210,10 @@ def reproduce(drive: Any = None, *, progress: Callable[[str], None] | None = Non
         if progress is not None:
             progress(f"{exp.key}: identify and validate")
         runs.append(_run(exp, drive, FIGURES[exp.key]))
-    return Reproduction(tuple(runs))
+    if progress is not None:
+        progress(f"{runs[0].experiment.key} model: design and verify a controller")
+    design = design_and_verify(runs[0].model, drive=drive, runs=DESIGN_RUNS)
+    return Reproduction(tuple(runs), design)
 
 
 def _title(run: ExperimentRun) -> str:
@@ -329,6 +346,14 @@ def reproduction_report(
     for run in rep.runs:
         sections.append(_identification_section(run, tables, plots))
         sections.append(_validation_section(run, tables, plots))
+    if rep.design is not None:
+        design, design_plots = design_sections(rep.design)
+        title = f"{_title(rep.runs[0])}, order {rep.design.design.plant.model.order}"
+        sections += [
+            replace(section, heading=f"Controller from the model of {title}: {section.heading}")
+            for section in design
+        ]
+        plots.update({f"design_{name}": plot for name, plot in design_plots.items()})
     return sections, tables, plots
 
 
@@ -442,6 +467,8 @@ def write_reproduction(
             "residuals": run.residuals.to_dict(),
             "units": {"input": data.input_unit, "output": data.output_unit},
         }
+    if rep.design is not None:
+        summary["design"] = rep.design.to_dict()
     paths["summary"] = out / "summary.json"
     paths["summary"].write_text(json.dumps(summary, indent=2, allow_nan=False))
     paths["report"] = write_page(

@@ -1,0 +1,119 @@
+"""``feeddrive design``: identify result in, controller JSON (a contract) and page out."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from feeddrive.cli._app import app
+from feeddrive.design.verify import FIGURES
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def result_json(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("design")
+    csv = folder / "step.csv"
+    out = folder / "result.json"
+    for args in (
+        ["simulate", "--preset", "paper", "--input", "vrv", "--signal", "step", "--amplitude",
+         "1.0", "--dt", "0.004", "--samples", "100", "--out", str(csv)],
+        ["identify", str(csv), "--input", "vrv", "--output", "v_p", "--orders", "2-5",
+         "--delay", "2", "--initial", "zero", "--json", str(out)],
+    ):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+    return out
+
+
+@pytest.fixture(scope="module")
+def design_run(result_json: Path):
+    folder = result_json.parent / "out"
+    doc = folder / "design.json"
+    res = runner.invoke(
+        app,
+        ["design", str(result_json), "--monte-carlo", "4", "--seed", "3", "--out", str(folder),
+         "--json", str(doc)],
+    )
+    assert res.exit_code == 0, res.output
+    return json.loads(doc.read_text()), folder
+
+
+def test_json_contract(design_run):
+    doc, _ = design_run
+    assert {"controller", "baseline", "design", "monte_carlo"} <= set(doc)
+    c = doc["controller"]
+    assert c["dt"] == 0.004 and c["method"] == "place"
+    assert len(c["K"]) == 4 and isinstance(c["K_I"], float)  # order 3 plus the integrator
+    for side in ("baseline", "design"):
+        assert set(FIGURES) <= set(doc[side])
+        assert all(doc[side][k] is None or isinstance(doc[side][k], float) for k in FIGURES)
+    mc = doc["monte_carlo"]
+    assert mc["runs"] == 4 and 0 <= mc["stable"] <= 4 and isinstance(mc["stable"], int)
+    assert set(mc["design"]) == set(FIGURES)
+    assert doc["model"]["order"] == 3  # the result's recommended order
+    assert doc["drive"]["params"]["M2"] > 0
+
+
+def test_page_embeds_the_closed_loop_responses_and_the_json_numbers(design_run):
+    doc, folder = design_run
+    page = (folder / "report.html").read_text()
+    images = re.findall(r'<img src="([^"]{0,30})', page)
+    assert len(images) == 3 and all(src.startswith("data:image/png;base64,") for src in images)
+    assert "http" not in page.replace("http-equiv", "")
+    for name in ("step", "ramp", "load"):
+        assert (folder / f"design_{name}.png").stat().st_size > 1000
+    peak = doc["design"]["load_peak_deflection"] * 1e6
+    values = [float(v) for v in re.findall(r'data-value="([^"]+)"', page)]
+    assert any(abs(v - peak) <= 1e-9 * peak for v in values)
+
+
+def test_order_and_method_options(result_json: Path, tmp_path: Path):
+    doc = tmp_path / "lq.json"
+    res = runner.invoke(
+        app,
+        ["design", str(result_json), "--order", "4", "--method", "lq", "--monte-carlo", "0",
+         "--json", str(doc)],
+    )
+    assert res.exit_code == 0, res.output
+    d = json.loads(doc.read_text())
+    assert d["controller"]["method"] == "lq" and d["model"]["order"] == 4
+    assert d["monte_carlo"]["runs"] == 0
+
+
+def _run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "feeddrive", *args], capture_output=True, text=True, timeout=300
+    )
+
+
+@pytest.mark.parametrize(
+    "edit, extra, word",
+    [
+        (None, ["--order", "9"], "has no order 9"),
+        (None, ["--dt", "0.001"], "does not match the model's sampling interval"),
+        ("unstable", [], "outside the unit"),
+        ("no-output", [], "--output velocity|position"),
+    ],
+)
+def test_bad_input_is_one_line(result_json: Path, tmp_path: Path, edit, extra, word):
+    doc = json.loads(result_json.read_text())
+    if edit == "unstable":
+        for o in doc["orders"]:
+            if o["order"] == doc["recommended_order"]:
+                o["a"] = [-1.9, 1.03, -0.165]  # poles 1.1, 0.5, 0.3: an unstable velocity loop
+    if edit == "no-output":
+        doc.pop("data", None)
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(doc))
+    res = _run_cli("design", str(path), "--monte-carlo", "0", *extra)
+    assert res.returncode == 1
+    assert word in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in res.stderr
