@@ -23,10 +23,39 @@ def result_json(tmp_path_factory) -> Path:
     csv = folder / "step.csv"
     out = folder / "result.json"
     for args in (
-        ["simulate", "--preset", "paper", "--input", "vrv", "--signal", "step", "--amplitude",
-         "1.0", "--dt", "0.004", "--samples", "100", "--out", str(csv)],
-        ["identify", str(csv), "--input", "vrv", "--output", "v_p", "--orders", "2-5",
-         "--delay", "2", "--initial", "zero", "--json", str(out)],
+        [
+            "simulate",
+            "--preset",
+            "paper",
+            "--input",
+            "vrv",
+            "--signal",
+            "step",
+            "--amplitude",
+            "1.0",
+            "--dt",
+            "0.004",
+            "--samples",
+            "100",
+            "--out",
+            str(csv),
+        ],
+        [
+            "identify",
+            str(csv),
+            "--input",
+            "vrv",
+            "--output",
+            "v_p",
+            "--orders",
+            "2-5",
+            "--delay",
+            "2",
+            "--initial",
+            "zero",
+            "--json",
+            str(out),
+        ],
     ):
         res = runner.invoke(app, args)
         assert res.exit_code == 0, res.output
@@ -39,8 +68,18 @@ def design_run(result_json: Path):
     doc = folder / "design.json"
     res = runner.invoke(
         app,
-        ["design", str(result_json), "--monte-carlo", "4", "--seed", "3", "--out", str(folder),
-         "--json", str(doc)],
+        [
+            "design",
+            str(result_json),
+            "--monte-carlo",
+            "4",
+            "--seed",
+            "3",
+            "--out",
+            str(folder),
+            "--json",
+            str(doc),
+        ],
     )
     assert res.exit_code == 0, res.output
     return json.loads(doc.read_text()), folder
@@ -79,8 +118,18 @@ def test_order_and_method_options(result_json: Path, tmp_path: Path):
     doc = tmp_path / "lq.json"
     res = runner.invoke(
         app,
-        ["design", str(result_json), "--order", "4", "--method", "lq", "--monte-carlo", "0",
-         "--json", str(doc)],
+        [
+            "design",
+            str(result_json),
+            "--order",
+            "4",
+            "--method",
+            "lq",
+            "--monte-carlo",
+            "0",
+            "--json",
+            str(doc),
+        ],
     )
     assert res.exit_code == 0, res.output
     d = json.loads(doc.read_text())

@@ -101,7 +101,7 @@ def test_place_puts_the_poles_where_the_rule_says(plant):
     got = np.sort_complex(c.poles)
     s = np.log(got) / DT
     w_c = 2 * np.pi * c.choices["bandwidth_hz"]
-    assert c.choices["bandwidth_hz"] == pytest.approx(0.1 * 46.0, rel=1e-9)
+    assert c.choices["bandwidth_hz"] == pytest.approx(DesignSpec().bandwidth_fraction * 46.0)
     # the resonance is kept where it is, every other pole decays at least at 0.9 w_c
     res = np.exp(2 * np.pi * 46.0 * DT * (-0.02 + 1j * math.sqrt(1 - 0.02**2)))
     assert np.min(np.abs(got - res)) < 1e-9
@@ -173,6 +173,16 @@ def test_observer_is_faster_than_the_loop_and_current(plant):
     )
 
 
+def test_kalman_observer_is_the_steady_state_filter(plant):
+    spec = DesignSpec(observer="kalman")
+    c = state_feedback(plant, "place", spec)
+    A, B, C = plant.ss.A, plant.ss.B, plant.ss.C
+    L, _, _ = ct.dlqe(A, B, C, spec.input_noise**2, spec.position_noise**2)
+    M = np.array(c.gains["observer_gain"])[:, None]
+    assert np.allclose(A @ M, L, rtol=1e-6)  # python-control's predictor gain is A M
+    assert np.max(np.abs(c.observer_poles)) < 1.0
+
+
 def test_controller_io_and_json(plant):
     c = state_feedback(plant, "place")
     assert tuple(c.ss.input_labels) == CONTROLLER_INPUTS and c.ss.output_labels == ["vrv"]
@@ -195,6 +205,9 @@ def test_moving_the_resonance_warns(plant):
         ({"bandwidth_fraction": -1.0}, "bandwidth_fraction"),
         ({"feedforward": "jerk"}, "feedforward"),
         ({"observer_speed": 0.5}, "observer_speed"),
+        ({"observer": "luenberger"}, "observer"),
+        ({"integral_time": 0.0}, "integral_time"),
+        ({"position_noise": -1.0}, "position_noise"),
     ],
 )
 def test_bad_design_choices_are_named(kwargs, word):

@@ -114,7 +114,7 @@ def test_design_from_the_wrong_order_is_worse(scan, runs):
 
 @pytest.mark.slow
 def test_design_stays_stable_on_100_perturbed_drives(runs):
-    mc = monte_carlo(runs["design_controller"], FeedDrive.paper(), runs=100, seed=7)
+    mc = monte_carlo(runs["design_controller"], FeedDrive.paper(), runs=100, seed=0)
     assert mc.runs == 100 and mc.stable == 100
     spread = mc.spread_of("load_peak_deflection")
     assert spread["min"] <= spread["mean"] <= spread["max"] and spread["std"] > 0

@@ -13,6 +13,7 @@ from feeddrive.exceptions import FeedDriveError
 # Each import registers its command(s) on ``app``.
 from . import (
     axis,  # noqa: E402,F401
+    design,  # noqa: E402,F401
     identify,  # noqa: E402,F401
     paper,  # noqa: E402,F401
     report,  # noqa: E402,F401

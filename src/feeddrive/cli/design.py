@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any
@@ -29,6 +30,11 @@ from .report import output_folder
 class DesignMethod(StrEnum):
     place = "place"
     lq = "lq"
+
+
+class Observer(StrEnum):
+    place = "place"
+    kalman = "kalman"
 
 
 class Output(StrEnum):
@@ -114,6 +120,9 @@ def design(
         float | None,
         typer.Option("--bandwidth", help="Dominant frequency as a fraction of the resonance."),
     ] = None,
+    observer: Annotated[
+        Observer, typer.Option("--observer", help="Observer by pole placement or Kalman filter.")
+    ] = Observer.place,
     dt: Annotated[
         float | None,
         typer.Option("--dt", help="Controller sampling interval [s]; must be the model's."),
@@ -134,7 +143,9 @@ def design(
             f"--dt {dt} s does not match the model's sampling interval {model.dt} s: "
             "identify at the controller's interval"
         )
-    spec = DesignSpec() if bandwidth is None else DesignSpec(bandwidth_fraction=bandwidth)
+    spec = DesignSpec(observer=observer.value)  # type: ignore[arg-type]
+    if bandwidth is not None:
+        spec = replace(spec, bandwidth_fraction=bandwidth)
     err = Console(stderr=True)
     with Progress(console=err, transient=True) as bar:
         task = bar.add_task("robustness check", total=max(monte_carlo, 1))
@@ -151,7 +162,11 @@ def design(
     err.print(figures_table(res))
     if res.monte_carlo is not None:
         mc = res.monte_carlo
-        err.print(f"robustness: {mc.stable} of {mc.runs} perturbed drives stable")
+        base = res.baseline_monte_carlo
+        err.print(
+            f"robustness: {mc.stable} of {mc.runs} perturbed drives stable under the design"
+            + (f", {base.stable} under the baseline" if base is not None else "")
+        )
     if out is not None:
         folder = output_folder(out)
         sections, plots = design_sections(res)

@@ -38,6 +38,7 @@ from typing import Any, Literal
 
 import control as ct
 import numpy as np
+from scipy import linalg
 
 from feeddrive.design.plant import DesignPlant
 from feeddrive.exceptions import ParameterError
@@ -52,6 +53,9 @@ __all__ = [
 ]
 
 Method = Literal["place", "lq"]
+
+#: default leak of the error integral: integral_time = INTEGRAL_PERIODS / (dominant frequency)
+INTEGRAL_PERIODS = 1.5
 
 
 class DesignWarning(UserWarning):
@@ -81,15 +85,20 @@ class DesignSpec:
         Time constant of the error integral's leak [s]: x_I decays as
         exp(-t / integral_time) besides integrating, so the loop is type 2 above
         1 / integral_time and type 1 below it. A pure integral (inf) hunts on the
-        SCR's small-signal dead zone and on stick-slip; None: 3 / (dominant
-        frequency), which keeps the integral's stiffness where the load acts.
+        SCR's small-signal dead zone and on stick-slip; None: ``INTEGRAL_PERIODS``
+        / (dominant frequency), which keeps the integral's stiffness where the load acts.
     feedforward : {"acceleration", "velocity", "none"}
         Reference feedforward: planned velocity, plus acceleration, or none.
     poles : tuple of complex or None
         Closed-loop poles (z) to place instead of the derived ones.
+    observer : {"place", "kalman"}
+        The observer gain by pole placement (``observer_speed``), or the
+        steady-state Kalman filter for white noise of ``input_noise`` [V rms]
+        on V_rv and ``position_noise`` [m rms] on the measured position (the
+        quantisation of a 1 um encoder by default).
     """
 
-    bandwidth_fraction: float = 0.1
+    bandwidth_fraction: float = 0.12
     max_bandwidth_fraction: float = 1.0
     damping: float = 0.9
     observer_speed: float = 2.0
@@ -97,6 +106,9 @@ class DesignSpec:
     integral_time: float | None = None
     feedforward: Literal["acceleration", "velocity", "none"] = "acceleration"
     poles: tuple[complex, ...] | None = None
+    observer: Literal["place", "kalman"] = "place"
+    input_noise: float = 0.01
+    position_noise: float = 1e-6 / math.sqrt(12)
 
     def __post_init__(self) -> None:
         for name in ("bandwidth_fraction", "max_bandwidth_fraction"):
@@ -119,6 +131,12 @@ class DesignSpec:
             raise ParameterError(
                 f"feedforward == {self.feedforward!r}, must be 'acceleration', 'velocity' or 'none'"
             )
+        if self.observer not in ("place", "kalman"):
+            raise ParameterError(f"observer == {self.observer!r}, must be 'place' or 'kalman'")
+        for name in ("input_noise", "position_noise"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} == {value!r}, must be a positive rms value")
         if self.poles is not None:
             z = np.asarray(self.poles, dtype=complex)
             if np.any(np.abs(z) >= 1.0):
@@ -358,6 +376,19 @@ def _dominant_frequency(poles: np.ndarray, plant: DesignPlant) -> float:
     return float(np.min(np.abs(keep))) if keep else math.inf
 
 
+def _dlqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray | None:
+    """The discrete LQ gain K = (R + B'PB)^-1 B'PA, P from the Riccati equation; None when
+    it cannot be solved. Balancing, scipy's default, fails on some lightly damped plants:
+    then it is solved unbalanced."""
+    for balanced in (True, False):
+        try:
+            P = linalg.solve_discrete_are(A, B, Q, R, balanced=balanced)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        return np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    return None
+
+
 def _lq_gain(
     Aa: np.ndarray, Ba: np.ndarray, plant: DesignPlant, w_c: float
 ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -376,16 +407,19 @@ def _lq_gain(
     ei[0, -1] = 1.0
     Q = Ca.T @ Ca + (2 * w_c) ** 2 * (ei.T @ ei)
 
-    def solve(log_rho: float) -> tuple[np.ndarray, float]:
-        K, _, poles = ct.dlqr(Aa, Ba, Q, np.array([[math.exp(log_rho)]]))
-        return np.atleast_2d(K), _dominant_frequency(poles, plant)
+    def solve(log_rho: float) -> tuple[np.ndarray | None, float]:
+        R = np.array([[math.exp(log_rho)]])
+        K = _dlqr(Aa, Ba, Q, R)
+        if K is None:
+            return None, math.inf
+        return K, _dominant_frequency(np.linalg.eigvals(Aa - Ba @ K), plant)
 
     lo, hi = -50.0, 10.0  # log rho; a smaller rho is a faster loop
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if solve(mid)[1] > w_c else (lo, mid)
     K, w = solve(lo)
-    if not abs(w - w_c) < 0.05 * w_c:
+    if K is None or not abs(w - w_c) < 0.05 * w_c:
         raise ParameterError(
             f"LQ: no input weight gives a dominant frequency of {w_c:.3g} rad/s (reached {w:.3g})"
         )
@@ -404,6 +438,38 @@ def _observer_poles(plant: DesignPlant, w_c: float, speed: float) -> np.ndarray:
     decay = np.where(np.abs(s.imag) > 1e-9, s.real, np.minimum(s.real, -w_c))
     decay = np.where(light, decay, speed * decay)
     return np.exp((decay + 1j * s.imag) * plant.dt)
+
+
+def _kalman_gain(plant: DesignPlant, input_noise: float, position_noise: float) -> np.ndarray:
+    """The steady-state Kalman filter's measurement-update gain M (current estimator).
+
+    Process noise enters with the input (covariance B B' input_noise^2), the
+    measurement noise is position_noise^2; P is the a-priori covariance of the
+    filter Riccati equation and M = P C' (C P C' + R)^-1.
+    """
+    A, B, C = plant.ss.A, plant.ss.B, plant.ss.C
+    Qn = (B @ B.T) * input_noise**2
+    Rn = np.array([[position_noise**2]])
+    for balanced in (True, False):
+        try:
+            P = linalg.solve_discrete_are(A.T, C.T, Qn, Rn, balanced=balanced)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        return P @ C.T / (C @ P @ C.T + Rn).item()
+    raise ParameterError("Kalman observer: the filter Riccati equation has no solution")
+
+
+def _warn_slow_observer(observer: np.ndarray, loop: np.ndarray, dt: float) -> None:
+    """Warn when the observer's slowest well-damped pole is slower than the loop's slowest."""
+    s_o, s_l = np.log(observer.astype(complex)) / dt, np.log(loop.astype(complex)) / dt
+    damped = -s_o.real >= 0.1 * np.abs(s_o)
+    if np.any(damped) and np.min(-s_o.real[damped]) < np.min(-s_l.real):
+        warnings.warn(
+            f"the Kalman observer (slowest decay {np.min(-s_o.real[damped]):.3g} 1/s) is slower "
+            f"than the loop ({np.min(-s_l.real):.3g} 1/s): raise input_noise",
+            DesignWarning,
+            stacklevel=4,
+        )
 
 
 def _reference_states(plant: DesignPlant) -> tuple[np.ndarray, np.ndarray]:
@@ -525,7 +591,7 @@ def state_feedback(
             raise ParameterError(f"give {n + 1} poles (plant order {n} plus the integral)")
         targets, choices["poles"] = np.asarray(spec.poles, dtype=complex), "given"
     w_c = 2 * np.pi * choices["bandwidth_hz"]
-    t_i = 3.0 / w_c if spec.integral_time is None else spec.integral_time
+    t_i = INTEGRAL_PERIODS / w_c if spec.integral_time is None else spec.integral_time
     choices["integral_time_s"] = t_i
     leak = math.exp(-dt / t_i)
     Aa, Ba = _augmented(plant, leak)
@@ -537,8 +603,13 @@ def state_feedback(
     poles = np.linalg.eigvals(Aa - Ba @ Ka)
     K, K_I = Ka[:, :n], float(Ka[0, n])
 
-    obs = _observer_poles(plant, w_c, spec.observer_speed)
-    Mt = _acker(A.T, (C @ A).T, obs, "observer").T  # current observer: eig(A - M C A)
+    if spec.observer == "place":
+        obs = _observer_poles(plant, w_c, spec.observer_speed)
+        Mt = _acker(A.T, (C @ A).T, obs, "observer").T  # current observer: eig(A - M C A)
+    else:
+        Mt = _kalman_gain(plant, spec.input_noise, spec.position_noise)
+        obs = np.linalg.eigvals(A - Mt @ C @ A)
+        _warn_slow_observer(obs, poles, dt)
     Nx, Mx = _reference_states(plant)
     kv = 0.0 if spec.feedforward == "none" else 1.0 / plant.velocity_gain
     ka = plant.lag / plant.velocity_gain if spec.feedforward == "acceleration" else 0.0

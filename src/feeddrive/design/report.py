@@ -152,8 +152,14 @@ def design_sections(result: DesignResult) -> tuple[list[Section], dict[str, Plot
         sections.append(
             Section(
                 "Robustness",
-                f"{mc.stable} of {mc.runs} drives stable (mass, stiffness, friction and amplifier "
-                f"gain each within +/-{100 * mc.spread:.0f} %, seed {mc.seed}).",
+                f"{mc.stable} of {mc.runs} drives stable under the design"
+                + (
+                    f", {result.baseline_monte_carlo.stable} under the baseline"
+                    if result.baseline_monte_carlo is not None
+                    else ""
+                )
+                + f" (mass, stiffness, friction and amplifier gain each within "
+                f"+/-{100 * mc.spread:.0f} %, seed {mc.seed}).",
                 mc.stable == mc.runs,
                 tables=[
                     Table(

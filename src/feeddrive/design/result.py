@@ -12,8 +12,10 @@ of ``feeddrive design --json`` (a contract)::
 
 with FIGURES the five figures of :data:`feeddrive.design.verify.FIGURES`
 (plus ``static_stiffness`` and ``stable``) and FIGURES_SPREAD each figure's
-mean, std, min and max over the stable runs. Beside them: the baseline
-controller, each loop's margins on the model, the model and the drive.
+mean, std, min and max over the stable runs; ``monte_carlo`` also holds
+``baseline_stable`` and ``baseline``, the same check of the baseline on the
+same drives. Beside them: the baseline controller, each loop's margins on
+the model, the model and the drive.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ class DesignResult:
     baseline_run: Verification
     monte_carlo: MonteCarlo | None
     drive: FeedDrive
+    baseline_monte_carlo: MonteCarlo | None = None
 
     @property
     def design_margins(self) -> Margins:
@@ -59,17 +62,24 @@ class DesignResult:
         """The baseline's margins on the model."""
         return margins(self.baseline)
 
+    def _monte_carlo_dict(self) -> dict[str, Any]:
+        mc, base = self.monte_carlo, self.baseline_monte_carlo
+        if mc is None:
+            return {"runs": 0, "stable": 0, "design": {}}
+        out = mc.to_dict()
+        if base is not None:
+            out["baseline_stable"] = base.stable
+            out["baseline"] = base.to_dict()["design"]
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         """The ``feeddrive design --json`` document (see the module docstring)."""
-        mc = self.monte_carlo
         model = self.design.plant.model
         return {
             "controller": self.design.to_dict(),
             "baseline": self.baseline_run.figures.to_dict(),
             "design": self.design_run.figures.to_dict(),
-            "monte_carlo": mc.to_dict()
-            if mc is not None
-            else {"runs": 0, "stable": 0, "design": {}},
+            "monte_carlo": self._monte_carlo_dict(),
             "baseline_controller": self.baseline.to_dict(),
             "margins": {
                 "design": self.design_margins.to_dict(),
@@ -114,5 +124,10 @@ def design_and_verify(
     plant = design_plant(model, output)
     design = state_feedback(plant, method, spec)
     baseline = proportional(plant)
-    mc = monte_carlo(design, drive, runs=runs, seed=seed, progress=progress) if runs else None
-    return DesignResult(design, baseline, verify(design, drive), verify(baseline, drive), mc, drive)
+    mc = base_mc = None
+    if runs:
+        mc = monte_carlo(design, drive, runs=runs, seed=seed, progress=progress)
+        base_mc = monte_carlo(baseline, drive, runs=runs, seed=seed)
+    return DesignResult(
+        design, baseline, verify(design, drive), verify(baseline, drive), mc, drive, base_mc
+    )
