@@ -34,6 +34,7 @@ FIGURES = [
         for t in ("table1", "table2")
         for k in ("orders", "pole_zero", "bode", "residuals")
     ),
+    *(f"design_{k}" for k in ("step", "ramp", "load")),
 ]
 
 
@@ -70,6 +71,11 @@ def test_it_writes_every_file(run: tuple[Path, str]) -> None:
     for name, table in summary["tables"].items():
         frame = pd.read_csv(out / "tables" / f"{name}.csv")
         assert frame.shape == (len(table["rows"]), len(table["columns"]))
+    # the Table 1 model turned into a controller, as `feeddrive design --json` writes it
+    design = summary["design"]
+    assert design["model"]["order"] == 3 and design["controller"]["method"] == "place"
+    assert design["monte_carlo"]["runs"] == 100
+    assert "design_figures" in summary["tables"] and "design_robustness" in summary["tables"]
 
 
 def test_the_page_is_self_contained_and_shows_the_json_numbers(run: tuple[Path, str]) -> None:

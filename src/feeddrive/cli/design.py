@@ -169,7 +169,7 @@ def design(
         )
     if out is not None:
         folder = output_folder(out)
-        sections, plots = design_sections(res)
+        sections, _, plots = design_sections(res)
         for name, plot in plots.items():
             plot.save(folder / f"design_{name}.png")
         page = write_page(

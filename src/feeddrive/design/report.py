@@ -78,8 +78,20 @@ def _verdict(result: DesignResult) -> tuple[str, bool]:
     return f"{head}: " + "; ".join(parts) + ".", ok
 
 
-def design_sections(result: DesignResult) -> tuple[list[Section], dict[str, Plot]]:
-    """The page's sections and its figures (by experiment name)."""
+def design_sections(
+    result: DesignResult,
+) -> tuple[list[Section], dict[str, Table], dict[str, Plot]]:
+    """The page's sections, its tables and its figures.
+
+    Returns
+    -------
+    sections : list of Section
+    tables : dict of str to Table
+        By name: ``figures``, ``margins``, ``controller``, ``baseline_controller`` and,
+        with a robustness check, ``robustness``.
+    plots : dict of str to Plot
+        By experiment: ``step``, ``ramp``, ``load``.
+    """
     labels = (
         f"baseline (P, Kp = {result.baseline.gains['Kp']:.4g} V/m)",
         f"design ({result.design.method})",
@@ -91,13 +103,26 @@ def design_sections(result: DesignResult) -> tuple[list[Section], dict[str, Plot
         )
         for name in ("step", "ramp", "load")
     }
+    margin_rows: list[list[str | float | None]] = [
+        [label, m.gain_margin, m.phase_margin, m.sensitivity_peak, m.crossover_hz]
+        for label, m in (("baseline", result.baseline_margins), ("design", result.design_margins))
+    ]
+    tables = {
+        "figures": figures_table(
+            result.design_run.figures,
+            result.baseline_run.figures,
+            "closed-loop figures on the nonlinear drive",
+        ),
+        "margins": Table(
+            "margins on the model",
+            ["loop", "gain margin", "phase margin [deg]", "sensitivity peak", "crossover [Hz]"],
+            margin_rows,
+        ),
+        "controller": controller_table(result.design),
+        "baseline_controller": controller_table(result.baseline),
+    }
     verdict, ok = _verdict(result)
     model = result.design.plant.model
-    margin_rows = []
-    for label, m in (("baseline", result.baseline_margins), ("design", result.design_margins)):
-        margin_rows.append(
-            [label, m.gain_margin, m.phase_margin, m.sensitivity_peak, m.crossover_hz]
-        )
     sections = [
         Section(
             "Design against the baseline on the nonlinear drive",
@@ -109,65 +134,35 @@ def design_sections(result: DesignResult) -> tuple[list[Section], dict[str, Plot
                 f"{result.drive.amplifier}. The baseline is the proportional position loop with "
                 "the largest gain whose step does not overshoot on the model."
             ],
-            tables=[
-                figures_table(
-                    result.design_run.figures,
-                    result.baseline_run.figures,
-                    "closed-loop figures on the nonlinear drive",
-                ),
-                Table(
-                    "margins on the model",
-                    [
-                        "loop",
-                        "gain margin",
-                        "phase margin [deg]",
-                        "sensitivity peak",
-                        "crossover [Hz]",
-                    ],
-                    margin_rows,
-                ),
-            ],
+            tables=[tables["figures"], tables["margins"]],
             images=[Image(p.png, f"{name}: baseline and design") for name, p in plots.items()],
         ),
-        Section(
-            "Controllers",
-            tables=[controller_table(result.design), controller_table(result.baseline)],
-        ),
+        Section("Controllers", tables=[tables["controller"], tables["baseline_controller"]]),
     ]
-    mc = result.monte_carlo
+    mc, base = result.monte_carlo, result.baseline_monte_carlo
     if mc is not None:
-        rows = []
+        rows: list[list[str | float | None]] = []
         for name in (*FIGURES, "static_stiffness"):
             label, factor = FIGURE_ROWS[name]
-            s = mc.spread_of(name)
+            spread = mc.spread_of(name)
+            stats = ("mean", "std", "min", "max")
             rows.append(
-                [
-                    label,
-                    *[
-                        None if s[k] is None else s[k] * factor
-                        for k in ("mean", "std", "min", "max")
-                    ],
-                ]
+                [label, *(None if spread[k] is None else spread[k] * factor for k in stats)]
             )
+        tables["robustness"] = Table(
+            "the design's figures over the stable drives",
+            ["figure", "mean", "std", "min", "max"],
+            rows,
+        )
+        also = f", {base.stable} under the baseline" if base is not None else ""
         sections.append(
             Section(
                 "Robustness",
-                f"{mc.stable} of {mc.runs} drives stable under the design"
-                + (
-                    f", {result.baseline_monte_carlo.stable} under the baseline"
-                    if result.baseline_monte_carlo is not None
-                    else ""
-                )
-                + f" (mass, stiffness, friction and amplifier gain each within "
-                f"+/-{100 * mc.spread:.0f} %, seed {mc.seed}).",
+                f"{mc.stable} of {mc.runs} drives stable under the design{also} (mass, stiffness, "
+                f"friction and amplifier gain each within +/-{100 * mc.spread:.0f} %, "
+                f"seed {mc.seed}).",
                 mc.stable == mc.runs,
-                tables=[
-                    Table(
-                        "the design's figures over the stable drives",
-                        ["figure", "mean", "std", "min", "max"],
-                        rows,
-                    )
-                ],
+                tables=[tables["robustness"]],
             )
         )
-    return sections, plots
+    return sections, tables, plots

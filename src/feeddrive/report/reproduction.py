@@ -347,12 +347,13 @@ def reproduction_report(
         sections.append(_identification_section(run, tables, plots))
         sections.append(_validation_section(run, tables, plots))
     if rep.design is not None:
-        design, design_plots = design_sections(rep.design)
+        design, design_tables, design_plots = design_sections(rep.design)
         title = f"{_title(rep.runs[0])}, order {rep.design.design.plant.model.order}"
         sections += [
             replace(section, heading=f"Controller from the model of {title}: {section.heading}")
             for section in design
         ]
+        tables.update({f"design_{name}": table for name, table in design_tables.items()})
         plots.update({f"design_{name}": plot for name, plot in design_plots.items()})
     return sections, tables, plots
 

@@ -1,0 +1,172 @@
+"""``feeddrive fleet``: generate daily tests of a fleet, identify them into a store, find wear."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from feeddrive.exceptions import DataError
+from feeddrive.fleet.daily import ORDER
+from feeddrive.fleet.generate import generate as generate_fleet
+from feeddrive.fleet.page import write_trends_page
+from feeddrive.fleet.runner import find_records, identify_records
+from feeddrive.fleet.store import Store
+from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
+
+from ._app import app
+
+fleet_app = typer.Typer(
+    name="fleet",
+    help="Re-identify a fleet of axes day by day; find the worn ones.",
+    no_args_is_help=True,
+    pretty_exceptions_show_locals=False,
+    pretty_exceptions_enable=False,
+)
+app.add_typer(fleet_app, name="fleet")
+
+
+def _progress(err: Console, what: str) -> Progress:
+    return Progress(
+        TextColumn(what),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=err,
+        transient=False,
+    )
+
+
+@fleet_app.command()
+def generate(
+    machines: Annotated[int, typer.Option("--machines", min=1, help="Machines (3 axes each).")],
+    days: Annotated[int, typer.Option("--days", min=1, help="Days of daily tests.")],
+    out: Annotated[Path, typer.Option("--out", help="Folder for the records and truth.json.")],
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the fleet.")] = 0,
+) -> None:
+    """Simulate N machines x 3 axes, some wearing, each logging its daily test as Parquet."""
+    err = Console(stderr=True)
+    with _progress(err, "generate") as bar:
+        task = bar.add_task("generate", total=machines * 3 * days)
+        fleet = generate_fleet(
+            machines,
+            days,
+            out,
+            seed=seed,
+            progress=lambda done, _: bar.update(task, completed=done),
+        )
+    worn = fleet.truth()["worn"]
+    err.print(
+        f"wrote {len(fleet.axes) * days} records of {len(fleet.axes)} axes to {out}; "
+        f"{len(worn)} axes wear (truth.json)"
+    )
+
+
+@fleet_app.command()
+def identify(
+    pattern: Annotated[str, typer.Argument(help="Glob of the records, e.g. 'fleet/**/*.parquet'.")],
+    store: Annotated[str, typer.Option("--store", help="SQLite file or SQLAlchemy URL.")],
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Address of a dask scheduler.")
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            "--workers", min=0, help="LocalCluster worker processes (default: CPUs; 0: no Dask)."
+        ),
+    ] = None,
+    order: Annotated[int, typer.Option("--order", min=2, help="Model order of the step.")] = ORDER,
+) -> None:
+    """Identify every record not yet stored, in parallel, one row per record in the store."""
+    if scheduler is not None and workers is not None:
+        raise typer.BadParameter("give --scheduler or --workers, not both")
+    err = Console(stderr=True)
+    paths = find_records(pattern)
+    target = Store(store)
+    with _progress(err, "identify") as bar:
+        task = bar.add_task("identify", total=None)
+        summary = identify_records(
+            paths,
+            target,
+            scheduler=scheduler,
+            workers=workers,
+            order=order,
+            progress=lambda done, total: bar.update(task, completed=done, total=total),
+        )
+    err.print(
+        f"{summary.files} files: {summary.already_stored} already stored, "
+        f"{summary.duplicates} duplicates, {summary.submitted} identified in "
+        f"{summary.seconds:.1f} s; {summary.stored} rows stored ({summary.failed} failed)"
+    )
+    if summary.lost:
+        raise DataError(
+            f"{len(summary.lost)} records not identified (their workers died), e.g. "
+            f"{summary.lost[0]}; run again to retry them"
+        )
+
+
+def _alarm_table(alarms: list, title: str) -> Table:
+    table = Table(title=escape(title))
+    for name in ("rank", "axis", "day", "kind", "score", "drift"):
+        table.add_column(name, justify="right" if name in ("rank", "day", "score") else "left")
+    for rank, a in enumerate(alarms, 1):
+        table.add_row(str(rank), a.axis, str(a.day), a.kind, f"{a.score:.2f}", escape(a.detail))
+    return table
+
+
+@fleet_app.command()
+def trends(
+    store: Annotated[str, typer.Option("--store", help="SQLite file or SQLAlchemy URL.")],
+    axis: Annotated[str | None, typer.Option("--axis", help="Only this axis.")] = None,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Write the alarms as JSON here ('-': stdout).")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Folder for the report page trends.html.")
+    ] = None,
+    truth: Annotated[
+        Path | None,
+        typer.Option("--truth", help="truth.json of a generated fleet: score the alarms."),
+    ] = None,
+) -> None:
+    """Per-axis trends, drift detection, alarms ranked by urgency (and a report page)."""
+    source = Store(store)
+    detector = Detector()
+    series = trends_of(source.frame(), detector)  # days counted from the whole store's start
+    if axis is not None:
+        if axis not in series:
+            raise DataError(f"store {source!r} holds no identified record of axis {axis!r}")
+        series = {axis: series[axis]}
+    if not series:
+        raise DataError(f"store {source!r} holds no identified record")
+    alarms = detect(series, detector)
+    result = None
+    if truth is not None:
+        truth_items, fleet = load_truth(truth)
+        result = score(alarms, truth_items, fleet, axes=set(series))
+    contract = {
+        "alarms": [{"axis": a.axis, "day": a.day, "kind": a.kind, "score": a.score} for a in alarms]
+    }
+    text = json.dumps(contract, indent=2, allow_nan=False)
+    if json_out is not None and str(json_out) == "-":
+        typer.echo(text)
+    else:
+        console = Console(width=120)
+        console.print(_alarm_table(alarms, f"{len(alarms)} alarms on {len(series)} axes"))
+        if result is not None:
+            console.print(escape(result.summary()))
+        if json_out is not None:
+            json_out.write_text(text + "\n")
+            typer.echo(f"wrote {json_out}", err=True)
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise DataError(f"--out {out} is a file, must be a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        page = write_trends_page(out / "trends.html", series, alarms, detector, result, store=store)
+        typer.echo(f"wrote {page}", err=True)

@@ -1,0 +1,122 @@
+"""Trends, the drift detectors, alarms, scoring against the truth, and the trends command."""
+
+from __future__ import annotations
+
+import json
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from feeddrive.cli._app import app
+from feeddrive.fleet.runner import identify_records
+from feeddrive.fleet.store import Store
+from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
+from feeddrive.report import inspect_page
+from fleet_data import DETECT, fleet, records
+
+
+@pytest.fixture(scope="module")
+def detect_store(tmp_path_factory) -> str:
+    """The detection fleet identified into a SQLite store (in this process, no Dask)."""
+    path = str(tmp_path_factory.mktemp("trends") / "fleet.sqlite")
+    store = Store(path)
+    identify_records(records(fleet(**DETECT)), store, workers=0)
+    store.close()
+    return path
+
+
+def _frame(resonance: np.ndarray, friction: float = 300.0, gain: float = 0.044) -> pd.DataFrame:
+    start = datetime(2024, 1, 1, 6, tzinfo=UTC)
+    n = resonance.size
+    return pd.DataFrame(
+        {
+            "axis": "a",
+            "time": pd.to_datetime([start + timedelta(days=d) for d in range(n)], utc=True),
+            "resonance_hz": resonance,
+            "damping": 0.02,
+            "dc_gain": np.full(n, gain),
+            "friction_n": np.full(n, friction),
+        }
+    )
+
+
+def test_cusum_alarms_on_the_day_the_sum_crosses_the_threshold() -> None:
+    wiggle = 0.2 * (-1.0) ** np.arange(40)
+    f = 45.0 + wiggle
+    f[20:] -= 2.0  # from day 20 the resonance is 2 Hz (4.4 %) down: below the median rule
+    det = Detector()
+    trend = trends_of(_frame(f), det)["a"]
+    sigma = max(1.4826 * 0.2, det.sigma_floor * 45.0)
+    assert trend.baseline["sigma_hz"] == pytest.approx(sigma)
+    step = min(2.0 / sigma, det.cusum_clip) - det.cusum_k  # 2.5 sigma a day (clipped at 4)
+    first = 20 + int(np.floor(det.cusum_h / step))
+    (alarm,) = detect({"a": trend}, det)
+    assert (alarm.kind, alarm.day) == ("stiffness", first) == ("stiffness", 28)
+    assert alarm.score == pytest.approx((2.2 / 45.0) / 0.05)  # median of the last 5: 42.8 Hz
+    assert detect(trends_of(_frame(45.0 + wiggle), det), det) == []
+
+
+def test_a_sudden_resonance_drop_alarms_on_the_median() -> None:
+    f = 45.0 + 0.2 * (-1.0) ** np.arange(40)
+    f[20:] -= 3.0  # 6.7 %: the median of 5 passes 5 % on the third record down
+    (alarm,) = detect(trends_of(_frame(f)))
+    assert (alarm.kind, alarm.day) == ("stiffness", 22)
+
+
+def test_friction_and_gain_thresholds() -> None:
+    f = 45.0 + 0.2 * (-1.0) ** np.arange(30)
+    frame = _frame(f)
+    frame.loc[20:, "friction_n"] = 390.0  # +30 %: the median of 5 passes 20 % on the third record
+    frame.loc[25:, "dc_gain"] = 0.044 * 1.05
+    alarms = {a.kind: a for a in detect(trends_of(frame))}
+    assert set(alarms) == {"friction", "gain"}
+    assert alarms["friction"].day == 22 and alarms["gain"].day == 27
+    assert alarms["friction"].score == pytest.approx(1.0) and alarms["gain"].score == pytest.approx(
+        1.0
+    )
+
+
+@pytest.mark.slow
+def test_the_worn_axes_are_flagged_with_bounded_delay(detect_store: str) -> None:
+    folder = fleet(**DETECT)
+    truth, manifest = load_truth(folder / "truth.json")
+    assert manifest is not None and len(truth["worn"]) == 3
+    series = trends_of(Store(detect_store).frame())
+    assert len(series) == 12
+    alarms = detect(series)
+    result = score(alarms, truth, manifest, axes=set(series))
+    assert result.detected == 3, result.summary()
+    assert all(-25 <= d <= 10 for d in result.delays()), result.to_dict()
+    assert len(result.false_alarms) <= 1, result.to_dict()
+    # alarms come most urgent first
+    assert [a.score for a in alarms] == sorted((a.score for a in alarms), reverse=True)
+
+
+@pytest.mark.slow
+def test_trends_command_json_contract_and_page(detect_store: str, tmp_path: Path) -> None:
+    out = tmp_path / "alarms.json"
+    truth = fleet(**DETECT) / "truth.json"
+    args = ["fleet", "trends", "--store", detect_store, "--json", str(out), "--out", str(tmp_path)]
+    result = CliRunner().invoke(app, [*args, "--truth", str(truth)])
+    assert result.exit_code == 0, result.output
+    assert "detected 3 of 3 worn axes" in result.output
+    contract = json.loads(out.read_text())
+    assert list(contract) == ["alarms"] and contract["alarms"]
+    for alarm in contract["alarms"]:
+        assert list(alarm) == ["axis", "day", "kind", "score"]
+        assert isinstance(alarm["day"], int) and isinstance(alarm["score"], float)
+    worn = {w["axis"] for w in json.loads(truth.read_text())["worn"]}
+    assert worn <= {a["axis"] for a in contract["alarms"]}
+    page = inspect_page((tmp_path / "trends.html").read_text())
+    assert page.images >= 13  # the fleet overview and every axis of a 12-axis fleet
+    one = CliRunner().invoke(
+        app, ["fleet", "trends", "--store", detect_store, "--axis", "m000-x", "--json", "-"]
+    )
+    assert one.exit_code == 0
+    assert {a["axis"] for a in json.loads(one.output)["alarms"]} <= {"m000-x"}
+    missing = CliRunner().invoke(app, ["fleet", "trends", "--store", detect_store, "--axis", "q"])
+    assert missing.exit_code == 1 and "no identified record of axis 'q'" in str(missing.exception)
