@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy import signal, stats
 
 from feeddrive.data import IOData
@@ -108,3 +110,22 @@ def test_the_sampling_intervals_must_agree() -> None:
     rec, _ = arx_record(6)
     with pytest.raises(DataError, match="model dt == 0.004 s but data dt == 0.001 s"):
         residual_analysis(arx_model(B, A), IOData(rec.u, rec.y, dt=0.001))
+
+
+@given(
+    n_a=st.integers(1, 60),
+    n_b=st.integers(1, 60),
+    max_lag=st.integers(0, 70),
+    seed=st.integers(0, 2**16),
+)
+def test_correlation_by_lags_equals_the_full_correlation(n_a, n_b, max_lag, seed):
+    from feeddrive.validate.residuals import _correlation
+
+    rng = np.random.default_rng(seed)
+    a, b = rng.standard_normal(n_a), rng.standard_normal(n_b)
+    lags, r = _correlation(a, b, max_lag)
+    full = signal.correlate(a, b, mode="full") / np.sqrt(np.sum(a**2) * np.sum(b**2))
+    full_lags = signal.correlation_lags(a.size, b.size, mode="full")
+    want = {int(lag): v for lag, v in zip(full_lags, full, strict=True)}
+    assert lags.tolist() == list(range(-max_lag, max_lag + 1))
+    assert np.allclose(r, [want.get(int(lag), 0.0) for lag in lags], atol=1e-12)

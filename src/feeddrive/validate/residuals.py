@@ -16,7 +16,7 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import linalg, signal, stats
+from scipy import linalg, stats
 
 from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.validate.compare import check_same_dt
@@ -26,18 +26,30 @@ __all__ = ["ResidualAnalysis", "residual_analysis"]
 FloatArray = NDArray[np.float64]
 
 
-def _correlation(a: FloatArray, b: FloatArray, max_lag: int) -> tuple[NDArray[np.intp], FloatArray]:
+def _correlation(
+    a: FloatArray, b: FloatArray, max_lag: int, *, first_lag: int | None = None
+) -> tuple[NDArray[np.intp], FloatArray]:
     """Normalised cross-correlation ``sum_k a[k + l] b[k] / sqrt(sum a^2 sum b^2)``.
 
-    Returns the lags ``-max_lag..max_lag`` and the correlations; zero where a
-    signal has no energy.
+    Returns the lags ``first_lag..max_lag`` (default ``-max_lag``) and the
+    correlations; zero where a signal has no energy. Each lag is one dot product, O(N max_lag): the
+    tests need a few dozen lags of long records, where a full correlation by
+    FFT (every one of the 2N - 1 lags) costs ten times more.
     """
-    full = signal.correlate(a, b, mode="full")
-    lags = signal.correlation_lags(a.size, b.size, mode="full")
-    keep = np.abs(lags) <= max_lag
-    scale = np.sqrt(np.sum(a**2) * np.sum(b**2))
-    r = full[keep] / scale if scale > 0.0 else np.zeros(int(keep.sum()))
-    return lags[keep].astype(np.intp), r
+    start = -max_lag if first_lag is None else first_lag
+    lags = np.arange(start, max_lag + 1, dtype=np.intp)
+    r = np.zeros(lags.size)
+    scale = float(np.sqrt(np.dot(a, a) * np.dot(b, b)))
+    if scale > 0.0:
+        for i, lag in enumerate(lags):
+            if lag >= 0:
+                m = min(a.size - lag, b.size)
+                r[i] = np.dot(a[lag : lag + m], b[:m]) if m > 0 else 0.0
+            else:
+                m = min(a.size, b.size + lag)
+                r[i] = np.dot(a[:m], b[-lag : -lag + m]) if m > 0 else 0.0
+        r /= scale
+    return lags, r
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,8 +82,7 @@ class ResidualAnalysis:
 
     @cached_property
     def _auto(self) -> tuple[NDArray[np.intp], FloatArray]:
-        lags, r = _correlation(self.e, self.e, self.max_lag)
-        return lags[lags > 0], r[lags > 0]
+        return _correlation(self.e, self.e, self.max_lag, first_lag=1)
 
     @property
     def auto_lags(self) -> NDArray[np.intp]:
