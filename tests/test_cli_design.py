@@ -95,7 +95,7 @@ def test_json_contract(design_run):
         assert set(FIGURES) <= set(doc[side])
         assert all(doc[side][k] is None or isinstance(doc[side][k], float) for k in FIGURES)
     mc = doc["monte_carlo"]
-    assert mc["runs"] == 4 and 0 <= mc["stable"] <= 4 and isinstance(mc["stable"], int)
+    assert mc["runs"] == 4 and mc["stable"] == 4 and mc["baseline_stable"] == 4
     assert set(mc["design"]) == set(FIGURES)
     assert doc["model"]["order"] == 3  # the result's recommended order
     assert doc["drive"]["params"]["M2"] > 0
@@ -137,6 +137,63 @@ def test_order_and_method_options(result_json: Path, tmp_path: Path):
     assert d["monte_carlo"]["runs"] == 0
 
 
+def test_load_model_predicts_the_load_deflection(result_json: Path, tmp_path: Path):
+    """The paper's Table 2 model (F_L to x_p) predicts each loop's peak deflection from the
+    models alone, within 10 % of the nonlinear drive's (measured: -3 % and +2 %)."""
+    csv, load_json, doc = tmp_path / "load.csv", tmp_path / "load.json", tmp_path / "d.json"
+    for args in (
+        [
+            "simulate",
+            "--preset",
+            "paper",
+            "--input",
+            "fl",
+            "--signal",
+            "step",
+            "--amplitude",
+            "10230",
+            "--dt",
+            "0.004",
+            "--samples",
+            "100",
+            "--out",
+            str(csv),
+        ],
+        [
+            "identify",
+            str(csv),
+            "--input",
+            "fl",
+            "--output",
+            "x_p",
+            "--orders",
+            "2-5",
+            "--delay",
+            "1",
+            "--initial",
+            "zero",
+            "--json",
+            str(load_json),
+        ],
+        [
+            "design",
+            str(result_json),
+            "--load-result",
+            str(load_json),
+            "--monte-carlo",
+            "0",
+            "--json",
+            str(doc),
+        ],
+    ):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+    d = json.loads(doc.read_text())
+    for side in ("baseline", "design"):
+        predicted = d["predicted_load_peak_deflection"][side]
+        assert predicted == pytest.approx(d[side]["load_peak_deflection"], rel=0.1)
+
+
 def _run_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "feeddrive", *args], capture_output=True, text=True, timeout=300
@@ -150,6 +207,8 @@ def _run_cli(*args: str) -> subprocess.CompletedProcess:
         (None, ["--dt", "0.001"], "does not match the model's sampling interval"),
         ("unstable", [], "outside the unit"),
         ("no-output", [], "--output velocity|position"),
+        ("bad-data", [], "'data' must be an object"),
+        ("bad-drive", [], "'drive' is not a drive's parameters"),
     ],
 )
 def test_bad_input_is_one_line(result_json: Path, tmp_path: Path, edit, extra, word):
@@ -160,6 +219,10 @@ def test_bad_input_is_one_line(result_json: Path, tmp_path: Path, edit, extra, w
                 o["a"] = [-1.9, 1.03, -0.165]  # poles 1.1, 0.5, 0.3: an unstable velocity loop
     if edit == "no-output":
         doc.pop("data", None)
+    if edit == "bad-data":
+        doc["data"] = ["v_p"]
+    if edit == "bad-drive":
+        doc["drive"] = {"params": {"M2": 900.0, "mass": 3}}
     path = tmp_path / "r.json"
     path.write_text(json.dumps(doc))
     res = _run_cli("design", str(path), "--monte-carlo", "0", *extra)

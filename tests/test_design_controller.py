@@ -67,6 +67,7 @@ def test_position_model_gives_the_same_design_plant(plant):
     pos = PulseTransferFunction.from_control(g)
     other = design_plant(pos, "position")
     assert other.velocity_gain == pytest.approx(plant.velocity_gain, rel=1e-9)
+    assert other.lag == pytest.approx(plant.lag, rel=1e-9)  # the difference's T/2 removed
     w = np.linspace(1.0, 700.0, 50)
     z = np.exp(1j * w * DT)
     assert np.allclose(other.ss(z), plant.ss(z), rtol=1e-8)
@@ -175,12 +176,36 @@ def test_observer_is_faster_than_the_loop_and_current(plant):
 
 def test_kalman_observer_is_the_steady_state_filter(plant):
     spec = DesignSpec(observer="kalman")
-    c = state_feedback(plant, "place", spec)
+    with pytest.warns(DesignWarning, match="observer moves the 46.0 Hz resonance"):
+        c = state_feedback(plant, "place", spec)
     A, B, C = plant.ss.A, plant.ss.B, plant.ss.C
     L, _, _ = ct.dlqe(A, B, C, spec.input_noise**2, spec.position_noise**2)
     M = np.array(c.gains["observer_gain"])[:, None]
     assert np.allclose(A @ M, L, rtol=1e-6)  # python-control's predictor gain is A M
     assert np.max(np.abs(c.observer_poles)) < 1.0
+
+
+def test_a_near_integrator_is_made_exact():
+    vel = velocity_model()
+    g = vel.to_control() * ct.tf([DT / 2, DT / 2], [1.0, -0.9995], DT)  # a leaky "integrator"
+    plant = design_plant(PulseTransferFunction.from_control(g), "position")
+    assert np.min(np.abs(plant.ss.poles() - 1.0)) < 1e-9
+    for method in ("place", "lq"):
+        c = state_feedback(plant, method)
+        assert np.max(np.abs(_loop_poles(c))) < 1.0
+
+
+def test_negative_real_poles_are_real_modes():
+    """ARX fits of high order put poles on the negative real axis; they are real modes."""
+    vel = velocity_model()
+    a = np.real(np.polymul(vel.a, [1.0, 0.6]))  # one more pole, at z = -0.6
+    b = np.concatenate([vel.b, [0.0]])
+    plant = design_plant(PulseTransferFunction(a, b, 2, dt=DT))
+    for method in ("place", "lq"):
+        c = state_feedback(plant, method)
+        assert len(c.poles) == plant.ss.nstates + 1
+        assert np.max(np.abs(_loop_poles(c))) < 1.0
+        assert c.choices["model_resonance_hz"] == pytest.approx(46.0, rel=1e-6)
 
 
 def test_controller_io_and_json(plant):

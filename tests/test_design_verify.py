@@ -40,6 +40,13 @@ def test_sampled_loop_equals_the_discretized_linear_drive():
     assert np.all(rec["x_r"] == 1e-3) and rec.experiment["position_loop"] == "digital"
 
 
+def test_the_output_limit_holds():
+    rec = simulate_sampled(
+        FeedDrive.paper(), _p_controller(5e3), xr=signals.step(1e-3), samples=50, vrv_limit=1.5
+    )
+    assert np.max(np.abs(rec["vrv"])) == pytest.approx(1.5)  # 5 V asked for at the step
+
+
 def test_reference_derivatives_of_a_planned_move():
     t = DT * np.arange(10)
     ramp = signals.Signal(np.array([0.0, 0.02, 0.02]), np.array([0.0, 0.001, 0.003]))

@@ -16,10 +16,13 @@ from rich.table import Table
 
 from feeddrive.design import DesignSpec
 from feeddrive.design.plant import OutputKind
-from feeddrive.design.report import FIGURE_ROWS, design_sections
+from feeddrive.design.report import design_sections
+from feeddrive.design.report import figures_table as design_figures_table
 from feeddrive.design.result import DesignResult, design_and_verify
 from feeddrive.exceptions import DataError, ParameterError
+from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.report import write_page
+from feeddrive.report.html import format_number
 from feeddrive.report.result import IdentificationResult, load_result
 from feeddrive.sim import DriveParams, FeedDrive
 
@@ -48,6 +51,8 @@ def output_kind(result: IdentificationResult, given: Output) -> OutputKind:
     if given is not Output.auto:
         return given.value  # type: ignore[return-value]
     source = result.raw.get("data") or {}
+    if not isinstance(source, dict):
+        raise DataError(f"{result.path.name}: 'data' must be an object, not {source!r}")
     unit, name = str(source.get("output_unit", "")), str(source.get("output", ""))
     if unit == "m/s" or name in ("v_p", "omega_m"):
         return "velocity"
@@ -67,23 +72,35 @@ def result_drive(result: IdentificationResult) -> FeedDrive:
         return FeedDrive.paper()
     try:
         params = DriveParams(**named["params"])
-    except (KeyError, TypeError) as exc:
+    except (KeyError, TypeError, AttributeError) as exc:
         raise DataError(
             f"{result.path.name}: 'drive' is not a drive's parameters ({exc})"
         ) from None
     return FeedDrive(params, amplifier=str(named.get("amplifier", "scr")))
 
 
+def _cell(value: str | float | int | None) -> str:
+    if value is None:
+        return "-"
+    return escape(value) if isinstance(value, str) else format_number(value)
+
+
+def load_model(path: Path) -> PulseTransferFunction:
+    """The recommended model of a load identification (F_L to slide position)."""
+    loaded = load_result(path)
+    return loaded.models[loaded.recommended_order]
+
+
 def figures_table(res: DesignResult) -> Table:
-    """Baseline and design figures as a rich table."""
-    table = Table(title="Closed loop on the nonlinear drive")
-    for col in ("figure", "baseline", "design"):
-        table.add_column(col, justify="left" if col == "figure" else "right")
-    b, d = res.baseline_run.figures, res.design_run.figures
-    for name, (label, factor) in FIGURE_ROWS.items():
-        cells = [getattr(f, name) * factor for f in (b, d)]
-        table.add_row(escape(label), *(f"{v:.4g}" for v in cells))
-    table.add_row("stable", str(b.stable), str(d.stable))
+    """Baseline and design figures as a rich table: the page's table, as the terminal shows it."""
+    page = design_figures_table(
+        res.design_run.figures, res.baseline_run.figures, "Closed loop on the nonlinear drive"
+    )
+    table = Table(title=page.caption)
+    for i, col in enumerate(page.columns):
+        table.add_column(col, justify="left" if i == 0 else "right")
+    for row in page.rows:
+        table.add_row(*(_cell(c) for c in row))
     return table
 
 
@@ -119,6 +136,14 @@ def design(
     bandwidth: Annotated[
         float | None,
         typer.Option("--bandwidth", help="Dominant frequency as a fraction of the resonance."),
+    ] = None,
+    load_json: Annotated[
+        Path | None,
+        typer.Option(
+            "--load-result",
+            help="An identify --json result of F_L to x_p (position loop open): its "
+            "recommended model predicts each loop's load deflection.",
+        ),
     ] = None,
     observer: Annotated[
         Observer, typer.Option("--observer", help="Observer by pole placement or Kalman filter.")
@@ -158,8 +183,15 @@ def design(
             runs=monte_carlo,
             seed=seed,
             progress=lambda i: bar.update(task, completed=i),
+            load_model=load_model(load_json) if load_json is not None else None,
         )
     err.print(figures_table(res))
+    predicted = res.predicted_load_peaks()
+    if predicted is not None:
+        err.print(
+            "peak load deflection predicted from the models: "
+            + ", ".join(f"{k} {1e6 * v:.0f} um" for k, v in predicted.items())
+        )
     if res.monte_carlo is not None:
         mc = res.monte_carlo
         base = res.baseline_monte_carlo

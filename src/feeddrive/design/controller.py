@@ -8,12 +8,15 @@ with them,
 
     x_hat(k) = x_bar(k) + M (y(k) - C x_bar(k))            current observer
     u(k)     = u_ff(k) - K (x_hat(k) - x_ref(k)) - K_I x_I(k)
-    x_bar(k+1) = A x_hat(k) + B u(k),   x_I(k+1) = x_I(k) + T (r(k) - y(k))
-    x_ref = N_x r_p + M_x v_r,          u_ff = (v_r + T_sum a_r) / K_g
-    r_p(k+1) = r_p(k) + T v_r(k)
+    x_bar(k+1) = A x_hat(k) + B u(k)
+    x_I(k+1) = lambda x_I(k) + T (r_t(k) - y(k))          leaky integral, lambda <= 1
+    x_ref = N_x r_t + M_x v_t,          u_ff = (v_t + T_sum a_t) / K_g
+    r_p(k+1) = r_p(k) + T v_r(k)        the planned position
 
-with K_g the velocity loop's gain and T_sum its sum of time constants (from
-the model's A-tilde). N_x is the model's state at rest at 1 m and M_x its
+with (r_t, v_t, a_t) the trajectory followed: the planned motion (r_p, v_r,
+a_r) plus the reference model's smoothing of the jumps r - r_p; K_g the
+velocity loop's gain and T_sum its sum of time constants (from the model's
+A-tilde). N_x is the model's state at rest at 1 m and M_x its
 extra state per m/s of a steady ramp, so a planned motion (r_p, the
 integral of the planned velocity) is followed with no error on the model,
 while a jump of the reference (a step, which cannot be followed) is turned
@@ -294,11 +297,18 @@ def proportional(
 
 
 # ------------------------------------------------------------ state feedback
-def _model_modes(plant: DesignPlant) -> np.ndarray:
-    """The design model's poles as s = ln(z)/T [1/s], integrator (s = 0) included."""
-    z = np.linalg.eigvals(plant.ss.A).astype(complex)
+def _s_plane(z: np.ndarray, dt: float) -> np.ndarray:
+    """Poles z as s = ln(z)/T [1/s]; a real z is a real mode, a negative one (which ln
+    would put at the Nyquist frequency) by its decay rate ln|z|/T alone."""
+    z = np.asarray(z, dtype=complex)
+    real = np.abs(z.imag) <= 1e-12 * np.maximum(np.abs(z), 1.0)
     with np.errstate(divide="ignore"):
-        return np.log(z) / plant.dt
+        return np.where(real, np.log(np.abs(z)) + 0j, np.log(z)) / dt
+
+
+def _model_modes(plant: DesignPlant) -> np.ndarray:
+    """The design model's poles as s [1/s] (:func:`_s_plane`), integrator (s = 0) included."""
+    return _s_plane(np.linalg.eigvals(plant.ss.A), plant.dt)
 
 
 def _target_poles(plant: DesignPlant, spec: DesignSpec) -> tuple[np.ndarray, dict[str, Any]]:
@@ -353,10 +363,13 @@ def _augmented(plant: DesignPlant, leak: float) -> tuple[np.ndarray, np.ndarray]
     return Aa, np.vstack([B, np.zeros((1, 1))])
 
 
-def _acker(A: np.ndarray, B: np.ndarray, poles: np.ndarray, what: str) -> np.ndarray:
-    """Single-input pole placement, checked: the gain row K with eig(A - B K) = poles."""
+def _acker(
+    A: np.ndarray, B: np.ndarray, poles: np.ndarray, what: str, lacks: str = "controllable"
+) -> np.ndarray:
+    """Single-input pole placement, checked: the gain row K with eig(A - B K) = poles.
+    ``lacks`` names the property a rank-deficient (A, B) lacks in the error."""
     if np.linalg.matrix_rank(ct.ctrb(A, B)) < A.shape[0]:
-        raise ParameterError(f"{what}: the realization is not controllable")
+        raise ParameterError(f"{what}: the realization is not {lacks}")
     K = np.atleast_2d(np.real(ct.acker(A, B, poles)))
     got = np.sort_complex(np.linalg.eigvals(A - B @ K))
     want = np.sort_complex(np.asarray(poles, dtype=complex))
@@ -369,7 +382,7 @@ def _acker(A: np.ndarray, B: np.ndarray, poles: np.ndarray, what: str) -> np.nda
 
 def _dominant_frequency(poles: np.ndarray, plant: DesignPlant) -> float:
     """|s| of the slowest closed-loop pole that is not a kept lightly damped model mode [rad/s]."""
-    s = np.log(np.asarray(poles, dtype=complex)) / plant.dt
+    s = _s_plane(poles, plant.dt)
     modes = _model_modes(plant)
     light = modes[(np.abs(modes.imag) > 1e-9) & (-modes.real < 0.1 * np.abs(modes))]
     keep = [si for si in s if not np.any(np.abs(light - si) < 0.1 * np.abs(light))]
@@ -394,8 +407,9 @@ def _lq_gain(
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Discrete LQ on position error and its integral; the input weight tuned to ``w_c``.
 
-    Q = Ca' Ca + w_c^2 e_I' e_I (position error [m] and its integral [m s],
-    the integral weighted to act at the bandwidth), R = rho
+    Q = Ca' Ca + (2 w_c)^2 e_I' e_I (position error [m] and its integral [m s];
+    the integral's weight puts the cheap-control limit of the integral mode
+    at twice the target, so the target is reached), R = rho
     [m^2/V^2]; rho is found by bisection (in log) so that the dominant
     closed-loop pole (the slowest one that is not a kept, lightly damped
     model mode) has natural frequency ``w_c``.
@@ -459,14 +473,22 @@ def _kalman_gain(plant: DesignPlant, input_noise: float, position_noise: float) 
     raise ParameterError("Kalman observer: the filter Riccati equation has no solution")
 
 
-def _warn_slow_observer(observer: np.ndarray, loop: np.ndarray, dt: float) -> None:
-    """Warn when the observer's slowest well-damped pole is slower than the loop's slowest."""
-    s_o, s_l = np.log(observer.astype(complex)) / dt, np.log(loop.astype(complex)) / dt
+def _warn_slow_observer(observer: np.ndarray, loop: np.ndarray, plant: DesignPlant) -> None:
+    """Warn when the observer's slowest well-damped pole decays slower than the loop's
+    dominant poles (those that are not kept, lightly damped model modes)."""
+    s_o = _s_plane(observer, plant.dt)
+    s_l = _s_plane(loop, plant.dt)
+    modes = _model_modes(plant)
+    light = modes[(np.abs(modes.imag) > 1e-9) & (-modes.real < 0.1 * np.abs(modes))]
+    kept = np.array([np.any(np.abs(light - si) < 0.1 * np.abs(light)) for si in s_l], bool)
     damped = -s_o.real >= 0.1 * np.abs(s_o)
-    if np.any(damped) and np.min(-s_o.real[damped]) < np.min(-s_l.real):
+    if not (np.any(damped) and np.any(~kept)):
+        return
+    slowest, dominant = np.min(-s_o.real[damped]), np.min(-s_l.real[~kept])
+    if slowest < dominant:
         warnings.warn(
-            f"the Kalman observer (slowest decay {np.min(-s_o.real[damped]):.3g} 1/s) is slower "
-            f"than the loop ({np.min(-s_l.real):.3g} 1/s): raise input_noise",
+            f"the Kalman observer (slowest decay {slowest:.3g} 1/s) is slower than the loop's "
+            f"dominant poles ({dominant:.3g} 1/s): raise input_noise",
             DesignWarning,
             stacklevel=4,
         )
@@ -586,6 +608,8 @@ def state_feedback(
     A, C = plant.ss.A, plant.ss.C
     n = A.shape[0]
     targets, choices = _target_poles(plant, spec)
+    if len(targets) != n + 1:  # every model mode maps to one target: a bug if not
+        raise ParameterError(f"{len(targets)} target poles for a plant of order {n} + 1")
     if spec.poles is not None:
         if len(spec.poles) != n + 1:
             raise ParameterError(f"give {n + 1} poles (plant order {n} plus the integral)")
@@ -605,11 +629,13 @@ def state_feedback(
 
     if spec.observer == "place":
         obs = _observer_poles(plant, w_c, spec.observer_speed)
-        Mt = _acker(A.T, (C @ A).T, obs, "observer").T  # current observer: eig(A - M C A)
+        # current observer: eig(A - M C A), by duality
+        Mt = _acker(A.T, (C @ A).T, obs, "observer", "observable from the position").T
     else:
         Mt = _kalman_gain(plant, spec.input_noise, spec.position_noise)
         obs = np.linalg.eigvals(A - Mt @ C @ A)
-        _warn_slow_observer(obs, poles, dt)
+        _warn_slow_observer(obs, poles, plant)
+        _warn_resonance(plant, obs, choices, "observer")
     Nx, Mx = _reference_states(plant)
     kv = 0.0 if spec.feedforward == "none" else 1.0 / plant.velocity_gain
     ka = plant.lag / plant.velocity_gain if spec.feedforward == "acceleration" else 0.0
@@ -631,20 +657,23 @@ def state_feedback(
     return DigitalController(ss, method, plant, gains, poles, obs, choices, reference_states=3)
 
 
-def _warn_resonance(plant: DesignPlant, poles: np.ndarray, choices: dict[str, Any]) -> None:
-    """Warn when a lightly damped open-loop mode (damping < 0.1) is moved by more than 10 %."""
+def _warn_resonance(
+    plant: DesignPlant, poles: np.ndarray, choices: dict[str, Any], what: str = "design"
+) -> None:
+    """Warn when a lightly damped open-loop mode (damping < 0.1) is moved by more than 10 %
+    (of its frequency) by the state feedback (``what="design"``) or the observer."""
     z_open = np.linalg.eigvals(plant.ss.A)
-    s_open = np.log(z_open.astype(complex)) / plant.dt
-    s_closed = np.log(np.asarray(poles, dtype=complex)) / plant.dt
+    s_open = _s_plane(z_open, plant.dt)
+    s_closed = _s_plane(poles, plant.dt)
     for s in s_open[(np.abs(s_open.imag) > 1e-9) & (s_open.imag > 0)]:
         zeta = -s.real / abs(s)
         if zeta >= 0.1:
             continue
         moved = np.min(np.abs(s_closed - s)) / abs(s)
         if moved > 0.1:
-            choices["leans_on_resonance"] = True
+            choices[f"{what}_leans_on_resonance"] = True
             warnings.warn(
-                f"the design moves the {abs(s) / (2 * np.pi):.1f} Hz resonance (damping "
+                f"the {what} moves the {abs(s) / (2 * np.pi):.1f} Hz resonance (damping "
                 f"{zeta:.3f}) by {100 * moved:.0f} % of its frequency: it relies on the model's "
                 "resonance being right",
                 DesignWarning,

@@ -19,7 +19,7 @@ from feeddrive.exceptions import ParameterError
 from feeddrive.ident.criteria import a_tilde
 from feeddrive.ident.model import PulseTransferFunction
 
-__all__ = ["DesignPlant", "design_plant", "velocity_model", "OutputKind"]
+__all__ = ["DesignPlant", "design_plant", "exact_integrator", "velocity_model", "OutputKind"]
 
 OutputKind = Literal["velocity", "position"]
 
@@ -58,8 +58,33 @@ class DesignPlant:
         return self.model.dt
 
 
+def exact_integrator(model: PulseTransferFunction) -> PulseTransferFunction:
+    """A position model with its pole nearest z = 1 (within :data:`INTEGRATOR_TOL`) put at
+    exactly 1: an identified integrator is never exact, and the design needs it to be.
+
+    Raises
+    ------
+    ParameterError
+        If no pole is that close to 1 (the output is not a position).
+    """
+    poles = model.poles
+    k = int(np.argmin(np.abs(poles - 1.0)))
+    if not abs(poles[k] - 1.0) < INTEGRATOR_TOL:
+        raise ParameterError(
+            "a position model needs its integrator (a pole at z = 1); this one has poles "
+            f"{np.round(poles, 4).tolist()}: is its output a velocity?"
+        )
+    poles = poles.copy()
+    poles[k] = 1.0
+    a = np.real(np.poly(poles))
+    return PulseTransferFunction(
+        np.append(a, np.zeros(model.order - a.size + 1)), model.b, model.delay, dt=model.dt
+    )
+
+
 def velocity_model(model: PulseTransferFunction, output: OutputKind) -> PulseTransferFunction:
-    """V_rv to slide velocity: the model itself, or a position model's backward difference."""
+    """V_rv to slide velocity: the model itself, or a position model's backward difference
+    (which averages two velocity samples: half a sample more lag than the velocity)."""
     if output == "velocity":
         return model
     a = np.append(np.polydiv(model.a, [1.0, -1.0])[0], 0.0)  # A = (1 - z^-1) A'
@@ -104,7 +129,8 @@ def design_plant(model: PulseTransferFunction, output: OutputKind = "velocity") 
     model : PulseTransferFunction
         V_rv to slide velocity [m/s per V] or to slide position [m per V].
     output : {"velocity", "position"}
-        What the model's output is. A position model must have its pole at z = 1.
+        What the model's output is. A position model must have a pole within
+        :data:`INTEGRATOR_TOL` of z = 1; it is put at exactly 1.
 
     Raises
     ------
@@ -119,11 +145,7 @@ def design_plant(model: PulseTransferFunction, output: OutputKind = "velocity") 
         _check_stable(model, allow_integrator=False)
         g = model.to_control() * ct.tf([dt / 2, dt / 2], [1.0, -1.0], dt)
     else:
-        if not np.any(np.abs(model.poles - 1.0) < INTEGRATOR_TOL):
-            raise ParameterError(
-                "a position model needs its integrator (a pole at z = 1); this one has poles "
-                f"{np.round(model.poles, 4).tolist()}: is its output a velocity?"
-            )
+        model = exact_integrator(model)
         _check_stable(model, allow_integrator=True)
         g = model.to_control()
     _check_cancellation(g)
@@ -133,5 +155,5 @@ def design_plant(model: PulseTransferFunction, output: OutputKind = "velocity") 
     gain = vel.dcgain
     if not (np.isfinite(gain) and gain != 0.0):
         raise ParameterError(f"the velocity model's steady-state gain is {gain}: no velocity loop")
-    lag = a_tilde(vel.a, vel.b) * dt
+    lag = a_tilde(vel.a, vel.b) * dt - (dt / 2 if output == "position" else 0.0)
     return DesignPlant(model, output, sys, float(gain), float(lag))

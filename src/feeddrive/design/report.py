@@ -121,6 +121,23 @@ def design_sections(
         "controller": controller_table(result.design),
         "baseline_controller": controller_table(result.baseline),
     }
+    predicted = result.predicted_load_peaks()
+    if predicted is not None:
+        simulated = {"baseline": result.baseline_run.figures, "design": result.design_run.figures}
+        tables["load_prediction"] = Table(
+            "peak deflection under 10230 N [um]: predicted from the identified models "
+            f"(load model of order {result.load_model.order}) and simulated",
+            ["loop", "predicted", "simulated", "predicted / simulated"],
+            [
+                [
+                    name,
+                    peak * 1e6,
+                    simulated[name].load_peak_deflection * 1e6,
+                    _ratio(peak, simulated[name].load_peak_deflection),
+                ]
+                for name, peak in predicted.items()
+            ],
+        )
     verdict, ok = _verdict(result)
     model = result.design.plant.model
     sections = [
@@ -134,7 +151,7 @@ def design_sections(
                 f"{result.drive.amplifier}. The baseline is the proportional position loop with "
                 "the largest gain whose step does not overshoot on the model."
             ],
-            tables=[tables["figures"], tables["margins"]],
+            tables=[tables[k] for k in ("figures", "margins", "load_prediction") if k in tables],
             images=[Image(p.png, f"{name}: baseline and design") for name, p in plots.items()],
         ),
         Section("Controllers", tables=[tables["controller"], tables["baseline_controller"]]),

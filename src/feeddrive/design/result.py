@@ -15,7 +15,8 @@ with FIGURES the five figures of :data:`feeddrive.design.verify.FIGURES`
 mean, std, min and max over the stable runs; ``monte_carlo`` also holds
 ``baseline_stable`` and ``baseline``, the same check of the baseline on the
 same drives. Beside them: the baseline controller, each loop's margins on
-the model, the model and the drive.
+the model, the model and the drive, and (given a load model) each loop's
+peak load deflection predicted from the identified models alone.
 """
 
 from __future__ import annotations
@@ -24,7 +25,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from feeddrive.design.analysis import Margins, margins
+import numpy as np
+
+from feeddrive.design.analysis import Margins, load_response, margins
 from feeddrive.design.controller import (
     DesignSpec,
     DigitalController,
@@ -33,7 +36,7 @@ from feeddrive.design.controller import (
     state_feedback,
 )
 from feeddrive.design.plant import OutputKind, design_plant
-from feeddrive.design.verify import MonteCarlo, Verification, monte_carlo, verify
+from feeddrive.design.verify import LOAD, MonteCarlo, Verification, monte_carlo, verify
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.sim.drive import FeedDrive
 
@@ -51,6 +54,19 @@ class DesignResult:
     monte_carlo: MonteCarlo | None
     drive: FeedDrive
     baseline_monte_carlo: MonteCarlo | None = None
+    load_model: PulseTransferFunction | None = None
+
+    def predicted_load_peaks(self) -> dict[str, float] | None:
+        """Peak deflection [m] under the 10230 N load step of each loop, predicted from the
+        identified models alone (:func:`feeddrive.design.analysis.load_response`), or None
+        without a load model."""
+        if self.load_model is None:
+            return None
+        n = self.design_run.records["load"].t.size
+        return {
+            name: float(np.max(np.abs(load_response(c, self.load_model, LOAD, n))))
+            for name, c in (("baseline", self.baseline), ("design", self.design))
+        }
 
     @property
     def design_margins(self) -> Margins:
@@ -87,6 +103,7 @@ class DesignResult:
             },
             "model": {**model.to_dict(), "order": model.order, "output": self.design.plant.output},
             "drive": {"amplifier": self.drive.amplifier, "params": self.drive.params.to_dict()},
+            "predicted_load_peak_deflection": self.predicted_load_peaks(),
         }
 
 
@@ -100,6 +117,7 @@ def design_and_verify(
     runs: int = 100,
     seed: int = 0,
     progress: Callable[[int], None] | None = None,
+    load_model: PulseTransferFunction | None = None,
 ) -> DesignResult:
     """Design from ``model``, verify the design and the baseline on ``drive``.
 
@@ -119,6 +137,9 @@ def design_and_verify(
         Seed of the robustness check.
     progress : callable, optional
         Called with the number of robustness runs done.
+    load_model : PulseTransferFunction, optional
+        Identified F_L to slide position with the position loop open (the paper's
+        Table 2 model): the loops' load deflection is then also predicted from the models.
     """
     drive = drive or FeedDrive.paper()
     plant = design_plant(model, output)
@@ -129,5 +150,12 @@ def design_and_verify(
         mc = monte_carlo(design, drive, runs=runs, seed=seed, progress=progress)
         base_mc = monte_carlo(baseline, drive, runs=runs, seed=seed)
     return DesignResult(
-        design, baseline, verify(design, drive), verify(baseline, drive), mc, drive, base_mc
+        design,
+        baseline,
+        verify(design, drive),
+        verify(baseline, drive),
+        mc,
+        drive,
+        base_mc,
+        load_model,
     )

@@ -15,10 +15,15 @@ interval around the simulator's analog velocity loop (SCR, friction and all;
    deflection stays within 10 % of its peak of its final value) [s], and
    static stiffness F_L / |final deflection| [N/m] (inf when none is left).
 
-A run is *stable* when every record stays finite and bounded (no sample
-beyond ten times the step, the ramp's travel or 10 mm) and the step and load
-responses have settled by the end: their last quarter varies by less than
-10 % of the step or of the peak deflection.
+A run is *stable* when every record stays finite and bounded (the step
+response within ten times the step, the ramp's following error and the load
+deflection within 10 mm) and has settled by the end: over its last quarter
+the step response varies by less than 10 % of the step and the load
+deflection by less than 10 % of its peak, and the following error's ripple
+(standard deviation) does not grow from the third quarter to the last by
+more than half, plus 10 % of the step (the velocity loop ripples at speed,
+some 0.4 mm peak to peak on the paper preset: a ripple that does not grow
+is not instability).
 
 The robustness check draws drives around the nominal one (seeded), each of
 mass, stiffness, friction and amplifier gain scaled by a factor uniform in
@@ -66,6 +71,9 @@ LOAD_START = 0.05  # [s]
 SETTLE_BAND = 0.02  # of the step
 RECOVERY_BAND = 0.10  # of the peak deflection
 STEADY_BAND = 0.10  # last-quarter variation allowed for "settled"
+RUNAWAY = 10.0  # a step response beyond this many steps has run away
+GROWTH = 1.5  # the following error's ripple may not grow by more from one quarter to the next
+RUNAWAY_ERROR = 0.01  # [m], a following error or load deflection beyond this has too
 
 
 @dataclass(frozen=True)
@@ -105,13 +113,14 @@ def _last_quarter(x: np.ndarray) -> np.ndarray:
     return x[-max(2, x.size // 4) :]
 
 
-def _settling(t: np.ndarray, err: np.ndarray, band: float) -> float:
+def _settling(t: np.ndarray, err: np.ndarray, band: float, start: float) -> float:
+    """Time from ``start`` [s] until ``|err|`` stays within ``band``; inf if it never does."""
     outside = np.flatnonzero(np.abs(err) > band)
     if outside.size == 0:
         return 0.0
     if outside[-1] == err.size - 1:
         return math.inf
-    return float(t[outside[-1] + 1] - t[0])
+    return float(t[outside[-1] + 1] - start)
 
 
 def _bounded(x: np.ndarray, limit: float) -> bool:
@@ -157,21 +166,28 @@ def verify(
     t = step.t
     x_s, x_l = step["x_p"], load["x_p"]
     e_r = ramp["x_r"] - ramp["x_p"]
-    limit = 10 * max(step_size, RAMP_SPEED * duration, 1e-2)
-    bounded = all(_bounded(x, limit) for x in (x_s, ramp["x_p"], x_l))
+    bounded = (
+        _bounded(x_s, RUNAWAY * step_size)
+        and _bounded(e_r, RUNAWAY_ERROR)
+        and _bounded(x_l, RUNAWAY_ERROR)
+    )
 
     overshoot = max(0.0, float(np.max(x_s) - step_size)) / step_size if bounded else math.inf
-    settling = _settling(t, x_s - step_size, SETTLE_BAND * step_size) if bounded else math.inf
+    settling = _settling(t, x_s - step_size, SETTLE_BAND * step_size, 0.0) if bounded else math.inf
     following = float(np.mean(_last_quarter(e_r))) if bounded else math.inf
     after = t >= LOAD_START
     peak = float(np.max(np.abs(x_l[after]))) if bounded else math.inf
     final = float(np.mean(_last_quarter(x_l)))
     recovery = (
-        _settling(t[after], x_l[after] - final, RECOVERY_BAND * peak) if bounded else math.inf
+        _settling(t[after], x_l[after] - final, RECOVERY_BAND * peak, LOAD_START)
+        if bounded
+        else math.inf
     )
     stiffness = (LOAD / abs(final) if final != 0.0 else math.inf) if bounded else math.nan
+    q = max(2, e_r.size // 4)
     settled = bounded and (
         np.ptp(_last_quarter(x_s)) < STEADY_BAND * step_size
+        and np.std(e_r[-q:]) <= GROWTH * np.std(e_r[-2 * q : -q]) + STEADY_BAND * step_size
         and np.ptp(_last_quarter(x_l)) < STEADY_BAND * peak
     )
     figures = Figures(overshoot, settling, following, peak, recovery, stiffness, settled)

@@ -164,7 +164,8 @@ class Reproduction:
         One per experiment of :data:`feeddrive.paper.EXPERIMENTS`.
     design : DesignResult or None
         The position controller designed from the first experiment's chosen model
-        (V_rv to slide velocity), verified on the drive against the baseline.
+        (V_rv to slide velocity), verified on the drive against the baseline, with
+        the second's (F_L to slide position) predicting each loop's load deflection.
     """
 
     runs: tuple[ExperimentRun, ...]
@@ -212,7 +213,9 @@ def reproduce(drive: Any = None, *, progress: Callable[[str], None] | None = Non
         runs.append(_run(exp, drive, FIGURES[exp.key]))
     if progress is not None:
         progress(f"{runs[0].experiment.key} model: design and verify a controller")
-    design = design_and_verify(runs[0].model, drive=drive, runs=DESIGN_RUNS)
+    design = design_and_verify(
+        runs[0].model, drive=drive, runs=DESIGN_RUNS, load_model=runs[1].model
+    )
     return Reproduction(tuple(runs), design)
 
 
