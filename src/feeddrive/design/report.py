@@ -118,8 +118,6 @@ def design_sections(
             ["loop", "gain margin", "phase margin [deg]", "sensitivity peak", "crossover [Hz]"],
             margin_rows,
         ),
-        "controller": controller_table(result.design),
-        "baseline_controller": controller_table(result.baseline),
     }
     predicted = result.predicted_load_peaks()
     if predicted is not None:
@@ -138,6 +136,8 @@ def design_sections(
                 for name, peak in predicted.items()
             ],
         )
+    tables["controller"] = controller_table(result.design)
+    tables["baseline_controller"] = controller_table(result.baseline)
     verdict, ok = _verdict(result)
     model = result.design.plant.model
     sections = [
