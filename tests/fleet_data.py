@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import atexit
+import json
 import os
 import shutil
 import tempfile
 from functools import cache
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 import sqlalchemy as sa
 
@@ -40,6 +42,19 @@ def records(folder: Path) -> list[Path]:
 def copy_fleet(folder: Path, target: Path) -> Path:
     """A private copy of a fleet's folder (for tests that damage files)."""
     shutil.copytree(folder, target)
+    return target
+
+
+def with_info(source: Path, target: Path, *, drop: tuple[str, ...] = (), **fields: object) -> Path:
+    """A copy of a record whose identity (``feeddrive.record`` metadata) has ``fields`` changed."""
+    table = pq.read_table(source)
+    meta = dict(table.schema.metadata)
+    info = json.loads(meta[b"feeddrive.record"])
+    info.update(fields)
+    for name in drop:
+        del info[name]
+    meta[b"feeddrive.record"] = json.dumps(info).encode()
+    pq.write_table(table.replace_schema_metadata(meta), target)
     return target
 
 

@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import json
+import sqlite3
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+import sqlalchemy as sa
 from typer.testing import CliRunner
 
+from feeddrive.cli import fleet as cli_fleet
 from feeddrive.cli._app import app
+from feeddrive.exceptions import ParameterError
 from feeddrive.fleet.runner import identify_records
 from feeddrive.fleet.store import Store
 from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
@@ -29,13 +33,16 @@ def detect_store(tmp_path_factory) -> str:
     return path
 
 
-def _frame(resonance: np.ndarray, friction: float = 300.0, gain: float = 0.044) -> pd.DataFrame:
+def _frame(
+    resonance: np.ndarray, friction: float = 300.0, gain: float = 0.044, first_day: int = 0
+) -> pd.DataFrame:
     start = datetime(2024, 1, 1, 6, tzinfo=UTC)
     n = resonance.size
     return pd.DataFrame(
         {
             "axis": "a",
             "time": pd.to_datetime([start + timedelta(days=d) for d in range(n)], utc=True),
+            "day": first_day + np.arange(n),
             "resonance_hz": resonance,
             "damping": 0.02,
             "dc_gain": np.full(n, gain),
@@ -58,6 +65,36 @@ def test_cusum_alarms_on_the_day_the_sum_crosses_the_threshold() -> None:
     assert (alarm.kind, alarm.day) == ("stiffness", first) == ("stiffness", 28)
     assert alarm.score == pytest.approx((2.2 / 45.0) / 0.05)  # median of the last 5: 42.8 Hz
     assert detect(trends_of(_frame(45.0 + wiggle), det), det) == []
+
+
+def test_days_are_the_stored_days_not_counted_from_the_earliest_record() -> None:
+    """A store holding only part of the log (days 10 on) keeps every record on its day."""
+    f = 45.0 + 0.2 * (-1.0) ** np.arange(40)
+    f[20:] -= 2.0
+    trend = trends_of(_frame(f, first_day=10))["a"]
+    assert trend.day.tolist() == list(range(10, 50))
+    (alarm,) = detect({"a": trend})
+    assert (alarm.kind, alarm.day) == ("stiffness", 38)  # 28 from the first record, as above
+    rows = _frame(f, first_day=10)
+    rows.loc[3, "day"] = np.nan  # a row without a day is left out
+    assert trends_of(rows)["a"].day.tolist() == [10, 11, 12, *range(14, 50)]
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("sigmas", -1.0, "sigmas == -1.0, must be >= 0"),
+        ("sigmas", float("nan"), "sigmas == nan, must be >= 0"),
+        ("sigmas", "3", "sigmas == '3', must be >= 0"),
+        ("resonance_drop", 0.0, r"resonance_drop == 0.0, must be a fraction in \(0, 1\)"),
+        ("resonance_drop", 1.5, r"resonance_drop == 1.5, must be a fraction in \(0, 1\)"),
+        ("friction_rise", True, "friction_rise == True, must be > 0"),
+    ],
+)
+def test_detector_thresholds_are_checked(name: str, value: object, message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        Detector(**{name: value})
+    assert Detector(sigmas=0.0).sigmas == 0.0
 
 
 def test_a_sudden_resonance_drop_alarms_on_the_median() -> None:
@@ -120,3 +157,59 @@ def test_trends_command_json_contract_and_page(detect_store: str, tmp_path: Path
     assert {a["axis"] for a in json.loads(one.output)["alarms"]} <= {"m000-x"}
     missing = CliRunner().invoke(app, ["fleet", "trends", "--store", detect_store, "--axis", "q"])
     assert missing.exit_code == 1 and "no identified record of axis 'q'" in str(missing.exception)
+
+
+@pytest.mark.slow
+def test_a_store_of_part_of_the_log_is_scored_on_the_stored_days(detect_store, tmp_path) -> None:
+    """Days 10 on only: the trends start on day 10, and the alarms keep their days."""
+    partial = tmp_path / "partial.sqlite"
+    with sqlite3.connect(detect_store) as source, sqlite3.connect(partial) as target:
+        source.backup(target)
+        target.execute("DELETE FROM identifications WHERE day < 10")
+    series = trends_of(Store(partial).frame())
+    assert {int(t.day[0]) for t in series.values()} == {10}
+    truth, manifest = load_truth(fleet(**DETECT) / "truth.json")
+    alarms = detect(series)
+    assert min(a.day for a in alarms) >= 10 + Detector().baseline_days
+    result = score(alarms, truth, manifest, axes=set(series))
+    # measured: 3 of 3 on the days of the whole log's run (m001-z on day 36, after its onset
+    # on day 30; counted from day 10 it would be day 26, a false alarm before the onset)
+    assert result.detected == 3 and not result.false_alarms, result.to_dict()
+    assert all(0 <= d <= 10 for d in result.delays()), result.to_dict()
+
+
+def test_the_page_and_the_messages_hide_the_store_password(tmp_path, monkeypatch) -> None:
+    """A store URL with a password: the page's subtitle and the errors show ``***``."""
+    url = "postgresql+psycopg://fleet:s3cret@db.example/fleet"
+
+    class Elsewhere(Store):  # the same rows, in a SQLite file, under a passworded URL
+        def __init__(self, store: str) -> None:
+            assert store == url
+            super().__init__(tmp_path / "s.sqlite")
+            self.engine.url = sa.make_url(url)
+
+    Store(tmp_path / "s.sqlite").add([_stored_row(d, 45.0) for d in range(20)])
+    monkeypatch.setattr(cli_fleet, "Store", Elsewhere)
+    result = CliRunner().invoke(app, ["fleet", "trends", "--store", url, "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    html = (tmp_path / "trends.html").read_text()
+    assert "s3cret" not in html and "store postgresql+psycopg://fleet:***@db.example/fleet" in html
+    missing = CliRunner().invoke(app, ["fleet", "trends", "--store", url, "--axis", "q"])
+    assert missing.exit_code == 1 and "s3cret" not in str(missing.exception)
+    assert "fleet:***@db.example" in str(missing.exception)
+
+
+def _stored_row(day: int, resonance_hz: float) -> dict[str, object]:
+    return {
+        "data_hash": f"{day:064x}",
+        "path": f"/records/{day}.parquet",
+        "package_version": "0.1.0",
+        "status": "ok",
+        "axis": "a",
+        "time": datetime(2024, 1, 1, 6, tzinfo=UTC) + timedelta(days=day),
+        "day": day,
+        "resonance_hz": resonance_hz,
+        "damping": 0.02,
+        "dc_gain": 0.044,
+        "friction_n": 300.0,
+    }

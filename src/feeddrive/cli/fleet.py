@@ -13,7 +13,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from feeddrive.exceptions import DataError
-from feeddrive.fleet.daily import ORDER
+from feeddrive.fleet.daily import METHOD, ORDER
 from feeddrive.fleet.generate import generate as generate_fleet
 from feeddrive.fleet.page import write_trends_page
 from feeddrive.fleet.runner import find_records, identify_records
@@ -21,6 +21,7 @@ from feeddrive.fleet.store import Store
 from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
 
 from ._app import app
+from .report import output_folder
 
 fleet_app = typer.Typer(
     name="fleet",
@@ -82,6 +83,13 @@ def identify(
         ),
     ] = None,
     order: Annotated[int, typer.Option("--order", min=2, help="Model order of the step.")] = ORDER,
+    retry_failed: Annotated[
+        bool,
+        typer.Option(
+            "--retry-failed",
+            help="Identify again the records stored as failed; replace their rows.",
+        ),
+    ] = False,
 ) -> None:
     """Identify every record not yet stored, in parallel, one row per record in the store."""
     if scheduler is not None and workers is not None:
@@ -97,17 +105,31 @@ def identify(
             scheduler=scheduler,
             workers=workers,
             order=order,
+            retry_failed=retry_failed,
             progress=lambda done, total: bar.update(task, completed=done, total=total),
         )
+    retried = f" ({summary.retried} of them stored as failed before)" if retry_failed else ""
     err.print(
-        f"{summary.files} files: {summary.already_stored} already stored, "
-        f"{summary.duplicates} duplicates, {summary.submitted} identified in "
-        f"{summary.seconds:.1f} s; {summary.stored} rows stored ({summary.failed} failed)"
+        escape(
+            f"{summary.files} files: {summary.already_stored} already stored, "
+            f"{summary.duplicates} duplicates, {summary.submitted} identified{retried} in "
+            f"{summary.seconds:.1f} s; {summary.stored} rows stored ({summary.failed} failed), "
+            f"{len(summary.lost)} lost"
+        ),
+        soft_wrap=True,
     )
+    if summary.other_settings:
+        err.print(
+            f"note: {summary.other_settings} of the records already stored were identified "
+            f"with another method or order than this run's ({METHOD}, order {order}) and were "
+            "skipped: the store keeps one row per record; use another store to compare",
+            soft_wrap=True,
+        )
     if summary.lost:
+        path, reason = next(iter(summary.lost.items()))
         raise DataError(
-            f"{len(summary.lost)} records not identified (their workers died), e.g. "
-            f"{summary.lost[0]}; run again to retry them"
+            f"{len(summary.lost)} records not identified in this run and not stored (I/O or "
+            f"cluster errors), e.g. {path}: {reason}; run again to retry them"
         )
 
 
@@ -138,7 +160,7 @@ def trends(
     """Per-axis trends, drift detection, alarms ranked by urgency (and a report page)."""
     source = Store(store)
     detector = Detector()
-    series = trends_of(source.frame(), detector)  # days counted from the whole store's start
+    series = trends_of(source.frame(), detector)
     if axis is not None:
         if axis not in series:
             raise DataError(f"store {source!r} holds no identified record of axis {axis!r}")
@@ -165,8 +187,12 @@ def trends(
             json_out.write_text(text + "\n")
             typer.echo(f"wrote {json_out}", err=True)
     if out is not None:
-        if out.exists() and not out.is_dir():
-            raise DataError(f"--out {out} is a file, must be a folder")
-        out.mkdir(parents=True, exist_ok=True)
-        page = write_trends_page(out / "trends.html", series, alarms, detector, result, store=store)
+        page = write_trends_page(
+            output_folder(out) / "trends.html",
+            series,
+            alarms,
+            detector,
+            result,
+            store=source.safe_url,
+        )
         typer.echo(f"wrote {page}", err=True)

@@ -26,16 +26,19 @@ it (the SCR current is a train of 120 Hz pulses; sampled at 4 ms it aliases
 and the friction estimate scatters by +-100 %). Measurement noise is added to
 each channel (:data:`NOISE`). The file is Parquet with the unit of each
 column in its field metadata and the record's identity in the schema
-metadata (:class:`RecordInfo`): axis id, machine, timestamp (UTC, ISO 8601),
-day, and the axis's nameplate values (Kt, lead, M1, M2) the analysis needs.
+metadata (:class:`RecordInfo`): axis id, machine, timestamp (ISO 8601 with
+its UTC offset), day (of the fleet's log), and the axis's nameplate values (Kt,
+lead, M1, M2) the analysis needs. :func:`read_info` checks every one of them
+and gives the timestamp in UTC.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from datetime import datetime
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +50,7 @@ import pyarrow.parquet as pq
 from feeddrive import __version__
 from feeddrive import io as fio
 from feeddrive.data import IOData
-from feeddrive.exceptions import DataError
+from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.ident import ARX, PulseTransferFunction
 from feeddrive.plot import resonance
 from feeddrive.signals import Signal
@@ -108,9 +111,10 @@ class RecordInfo:
     machine : str
         Machine id, e.g. ``"m003"``.
     timestamp : str
-        Start of the test, UTC, ISO 8601.
+        Start of the test, ISO 8601 with its UTC offset (:func:`read_info`
+        gives it in UTC).
     day : int
-        Day of the fleet's log (0 on its first day).
+        Day of the fleet's log: whole days since the fleet's first day (0 on it).
     kt : float
         Motor torque constant [N m/A] (nameplate).
     lead : float
@@ -135,14 +139,22 @@ class RecordInfo:
 
     @property
     def time(self) -> datetime:
-        """:attr:`timestamp` as an aware datetime."""
-        return datetime.fromisoformat(self.timestamp)
+        """:attr:`timestamp` as an aware datetime in UTC."""
+        return datetime.fromisoformat(self.timestamp).astimezone(UTC)
 
     @classmethod
     def nameplate(
         cls, params: DriveParams, *, axis: str, machine: str, timestamp: datetime, day: int
     ) -> RecordInfo:
-        """The record identity of an axis with ``params`` as its nameplate values."""
+        """The record identity of an axis with ``params`` as its nameplate values.
+
+        Raises
+        ------
+        ParameterError
+            If ``timestamp`` is naive (without a UTC offset the instant is unknown).
+        """
+        if timestamp.utcoffset() is None:
+            raise ParameterError(f"timestamp == {timestamp.isoformat()!r}, must have a UTC offset")
         return cls(
             axis, machine, timestamp.isoformat(), day, params.Kt, params.lead, params.M1, params.M2
         )
@@ -198,24 +210,102 @@ def write_record(frame: pd.DataFrame, info: RecordInfo, path: str | Path) -> Pat
     return path
 
 
+def _text(value: Any) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise ValueError("must be a non-empty string")
+    return value
+
+
+def _timestamp(value: Any) -> str:
+    if not isinstance(value, str):
+        raise ValueError("must be an ISO 8601 string")
+    try:
+        time = datetime.fromisoformat(value)
+    except ValueError:
+        raise ValueError(
+            "must be an ISO 8601 date and time, e.g. 2024-01-01T06:00:00+00:00"
+        ) from None
+    if time.utcoffset() is None:
+        raise ValueError("has no UTC offset (e.g. +00:00): the instant is unknown")
+    return time.astimezone(UTC).isoformat()
+
+
+def _whole_day(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError("must be a whole number of days >= 0")
+    return value
+
+
+def _positive(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError("must be a finite number")
+    if value <= 0:
+        raise ValueError("must be > 0")
+    return float(value)
+
+
+def _protocol(value: Any) -> str:
+    if value != TEST_NAME:
+        raise ValueError(f"must be {TEST_NAME!r}: the protocol this analysis knows")
+    return value
+
+
+#: how :func:`read_info` checks and converts each field of the record identity
+_FIELDS: dict[str, Callable[[Any], Any]] = {
+    "axis": _text,
+    "machine": _text,
+    "timestamp": _timestamp,
+    "day": _whole_day,
+    "kt": _positive,
+    "lead": _positive,
+    "m1": _positive,
+    "m2": _positive,
+    "test": _protocol,
+}
+
+
 def read_info(path: str | Path) -> RecordInfo:
-    """The identity of a record written by :func:`write_record`.
+    """The identity of a record written by :func:`write_record`, every field checked.
+
+    The timestamp is given in UTC; ``kt``, ``lead``, ``m1`` and ``m2`` as floats.
 
     Raises
     ------
     DataError
-        If the file is not Parquet or carries no (or a malformed) record identity.
+        If the file is not Parquet, carries no record identity, or a field of
+        it is missing, unknown or malformed (the message names the file and
+        the field): a timestamp that is not ISO 8601 or has no UTC offset, a
+        day that is not a whole number >= 0, a nameplate value that is not a
+        positive number, another test protocol.
+    OSError
+        If the file cannot be opened (the file system's fault, not the record's).
     """
-    try:
-        meta = pq.read_schema(path).metadata or {}
-    except Exception as exc:  # any failure of the parser: not a Parquet file
-        raise DataError(f"{path}: not a readable Parquet file: {exc}") from None
+    with open(path, "rb") as f:
+        try:
+            meta = pq.read_schema(f).metadata or {}
+        except Exception as exc:  # any failure of the parser: not a Parquet file
+            raise DataError(f"{path}: not a readable Parquet file: {exc}") from None
     if _META.encode() not in meta:
         raise DataError(f"{path}: no {_META!r} metadata: not a feeddrive daily test record")
     try:
-        return RecordInfo(**json.loads(meta[_META.encode()]))
-    except (TypeError, ValueError) as exc:
+        given = json.loads(meta[_META.encode()])
+    except ValueError as exc:
         raise DataError(f"{path}: malformed {_META!r} metadata: {exc}") from None
+    if not isinstance(given, dict):
+        raise DataError(f"{path}: {_META!r} metadata is not a JSON object")
+    unknown = sorted(set(given) - set(_FIELDS))
+    missing = [name for name in _FIELDS if name not in given and name != "test"]
+    if unknown or missing:
+        raise DataError(
+            f"{path}: {_META!r} metadata: unknown field(s) {unknown}, missing {missing}"
+        )
+    fields = {}
+    for name, value in given.items():
+        try:
+            fields[name] = _FIELDS[name](value)
+        except ValueError as exc:
+            raise DataError(f"{path}: {_META!r} field {name!r} == {value!r:.60}: {exc}") from None
+    return RecordInfo(**fields)
 
 
 def _resonance(model: PulseTransferFunction) -> tuple[float, float]:
@@ -275,8 +365,10 @@ def analyse(path: str | Path, *, order: int = ORDER) -> dict[str, Any]:
     Raises
     ------
     DataError
-        If the file is unreadable, is not a daily test record, or the test shows
-        no resonance or no traverse.
+        If the file is not a daily test record (:func:`read_info`), its data are
+        unusable, or the test shows no resonance or no traverse.
+    OSError
+        If the file cannot be opened.
     """
     info = read_info(path)
     frame = fio.read_frame(path)

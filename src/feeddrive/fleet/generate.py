@@ -6,17 +6,21 @@ perturbed (:data:`PERTURBATION`), and some axes wear (:mod:`feeddrive.fleet.wear
 about a fifth of them gradually (stiffness, friction and gain in turn, the
 service size reached 30-70 % of the remaining days after the onset), and about
 one in twenty fails fast (stiffness or friction, the service size reached 2-6
-days after the onset). No axis wears during its first :data:`HEALTHY_DAYS`
-days. Every test also varies from day to day as a real one does: the line
-phase at the start is random, the friction varies by
-:data:`DAILY_FRICTION_SCATTER` (temperature, lubricant distribution), and the
-channels carry measurement noise.
+days after the onset). No wear starts early: the onset of every law (its
+last day without wear) is on or after day :func:`first_onset_day`, which is
+:data:`HEALTHY_DAYS` in a log of 60 days or more and a third of the log in a
+shorter one, so every axis is unworn on days 0 .. min(20, days // 3). Every
+test also varies from day to day as a real one does: the line phase at the
+start is random, the friction varies by :data:`DAILY_FRICTION_SCATTER`
+(temperature, lubricant distribution), and the channels carry measurement
+noise.
 
 :func:`generate` writes one Parquet file per axis and day,
 ``OUT/<axis>/<axis>_<date>.parquet`` (:func:`feeddrive.fleet.daily.write_record`),
 ``OUT/truth.json`` (``{"worn": [{"axis": id, "onset_day": int, "kind": str}, ...]}``,
 for scoring a detector) and ``OUT/fleet.json`` (the manifest: every axis's
-parameters and wear laws, from which the true state on any day follows).
+parameters and wear laws, from which the true state on any day follows; its
+``version`` is :data:`MANIFEST_VERSION`, and :meth:`Fleet.load` refuses another).
 Each record's randomness comes from its own stream (seed, axis, day), so a
 seed gives the same files whatever the order they are written in.
 """
@@ -42,11 +46,13 @@ from feeddrive.sim.presets import PAPER_SPEED_PER_VOLT, ktac_for_speed, paper_pa
 __all__ = [
     "AXES",
     "HEALTHY_DAYS",
+    "MANIFEST_VERSION",
     "PERTURBATION",
     "DAILY_FRICTION_SCATTER",
     "START",
     "AxisSpec",
     "Fleet",
+    "first_onset_day",
     "make_fleet",
     "generate",
     "record_path",
@@ -54,7 +60,7 @@ __all__ = [
 
 #: axis names of every machine
 AXES = ("x", "y", "z")
-#: no axis wears before this day
+#: earliest onset day of wear (its last day without wear) in a log of 60 days or more
 HEALTHY_DAYS = 20
 #: uniform relative spread of each axis's parameters around the paper's drive
 PERTURBATION = {"M2": 0.3, "K": 0.15, "Fc": 0.2, "Ktac": 0.02}
@@ -64,6 +70,7 @@ DAILY_FRICTION_SCATTER = 0.03
 START = datetime(2024, 1, 1, 6, 0, tzinfo=UTC)
 #: shares of the axes that wear gradually and that fail fast
 GRADUAL_SHARE, FAST_SHARE = 0.2, 0.05
+#: layout of the manifest ``fleet.json``
 MANIFEST_VERSION = 1
 
 
@@ -151,11 +158,27 @@ class Fleet:
 
     @classmethod
     def load(cls, path: str | Path) -> Fleet:
-        """A fleet from its manifest (``fleet.json``, or the folder holding it)."""
+        """A fleet from its manifest (``fleet.json``, or the folder holding it).
+
+        Raises
+        ------
+        DataError
+            If the file cannot be read, is not a fleet manifest, or has another
+            ``version`` than :data:`MANIFEST_VERSION`.
+        """
         path = Path(path)
         path = path / "fleet.json" if path.is_dir() else path
         try:
             d = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise DataError(f"{path}: not a fleet manifest: {exc!r}") from None
+        version = d.get("version") if isinstance(d, dict) else None
+        if version != MANIFEST_VERSION:
+            raise DataError(
+                f"{path}: fleet manifest version {version!r}; this feeddrive reads version "
+                f"{MANIFEST_VERSION}"
+            )
+        try:
             axes = tuple(
                 AxisSpec(
                     a["axis"],
@@ -181,6 +204,17 @@ def _axis_params(base: DriveParams, rng: np.random.Generator) -> DriveParams:
     p = base.replace(M2=base.M2 * f["M2"], K=base.K * f["K"])
     p = p.replace(Fc=base.Fc * f["Fc"], Fs=base.Fs * f["Fc"])
     return p.replace(Ktac=ktac_for_speed(p, PAPER_SPEED_PER_VOLT) * f["Ktac"])
+
+
+def first_onset_day(days: int) -> int:
+    """The earliest onset day of a wear law in a log of ``days`` days [day].
+
+    :data:`HEALTHY_DAYS`, or ``days // 3`` when that is less (a log shorter than
+    60 days), so that a short log still shows its worn axes wearing. The
+    onset is a law's last day without wear: every axis is unworn up to and
+    including this day.
+    """
+    return min(HEALTHY_DAYS, days // 3)
 
 
 def make_fleet(machines: int, days: int, seed: int = 0) -> Fleet:
@@ -211,7 +245,7 @@ def make_fleet(machines: int, days: int, seed: int = 0) -> Fleet:
     n_gradual = max(1, round(GRADUAL_SHARE * n))
     order = rng.permutation(n)
     wear: dict[int, WearLaw] = {}
-    lo = min(HEALTHY_DAYS, days // 3)
+    lo = first_onset_day(days)
     first_kind = int(rng.integers(len(KINDS)))
     for j, i in enumerate(order[:n_gradual]):
         kind: Kind = KINDS[(first_kind + j) % len(KINDS)]

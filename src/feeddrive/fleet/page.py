@@ -127,7 +127,11 @@ def write_trends_page(
     *,
     store: str = "",
 ) -> Path:
-    """Write the self-contained trends page to ``path``; return the path."""
+    """Write the self-contained trends page to ``path``; return the path.
+
+    ``store`` is shown in the subtitle as given: pass :attr:`Store.safe_url
+    <feeddrive.fleet.store.Store.safe_url>`, which hides the password.
+    """
     by_axis: dict[str, list[Alarm]] = {}
     for alarm in alarms:
         by_axis.setdefault(alarm.axis, []).append(alarm)

@@ -1,20 +1,33 @@
 """Identify many records in parallel on dask.distributed and write each result to the store.
 
 The client process (the one that runs :func:`identify_records`) hashes every
-file, skips the hashes the store holds already, and submits the rest as
-tasks (:func:`identify_chunk`, up to :data:`CHUNK_RECORDS` records each, so
-that the scheduler's cost per task is shared) to a
-LocalCluster it starts (``workers`` processes, one thread each) or to the
-scheduler of an existing cluster (``scheduler``; the workers must see the
-files under the same paths). It keeps at most :data:`IN_FLIGHT_PER_WORKER`
-tasks per worker in flight, so its memory does not grow with the number of
-records, and writes the results as they complete, in small batches (every
-:data:`BATCH_ROWS` rows or :data:`BATCH_SECONDS` seconds), each batch one
-transaction. A record the analysis refuses (a damaged file, no resonance, no
-traverse) is stored with ``status = "failed"`` and the reason, and the run goes
-on. A worker that dies takes its tasks with it; the scheduler runs them again
-elsewhere (up to its ``allowed-failures``), and a task that still cannot be
-run is *not* stored, so the next run tries it again.
+file, skips the hashes the store holds already (with ``retry_failed``, all but
+those stored as failed), and submits the rest as tasks (:func:`identify_chunk`,
+up to :data:`CHUNK_RECORDS` records each, so that the scheduler's cost per task
+is shared) to a LocalCluster it starts (``workers`` processes, one thread each)
+or to the scheduler of an existing cluster (``scheduler``; the workers must see
+the files under the same paths). Each task's key is a token of its records and
+the run's settings, so two runs on one cluster never share a task they should
+not. The client keeps at most :data:`IN_FLIGHT_PER_WORKER` tasks per worker in
+flight, so its memory does not grow with the number of records, and writes the
+results as they complete, in small batches (every :data:`BATCH_ROWS` rows or
+:data:`BATCH_SECONDS` seconds), each batch one transaction.
+
+What becomes of a record:
+
+- identified: stored with ``status = "ok"``;
+- refused by the analysis, for good (a damaged file, malformed metadata, no
+  resonance, no traverse, a value the store cannot hold, or any other error of
+  the analysis on this record alone): stored with ``status = "failed"`` and the
+  reason (``Class: message``), and the run goes on. A later run skips it
+  unless asked to retry the failed records (``retry_failed``), which replaces
+  the row;
+- *lost* for this run, not stored (so the next run tries it again): an I/O
+  error reading it (``OSError``, while hashing it or in its task), memory
+  exhausted, or a task that failed as a whole - its workers died more often
+  than the scheduler's ``allowed-failures``, the connection to the cluster
+  broke. A worker killed once costs nothing: the scheduler reruns its tasks
+  elsewhere.
 
 Killed at any point, a run loses at most the batch it had not written, and a
 second run finds every stored hash and submits only the rest.
@@ -34,20 +47,22 @@ from pathlib import Path
 from typing import Any
 
 from feeddrive import __version__
-from feeddrive.exceptions import DataError, FeedDriveError, ParameterError
+from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.fleet.daily import METHOD, ORDER, analyse
-from feeddrive.fleet.store import Store, file_hash
+from feeddrive.fleet.store import Store, check_row, file_hash
 
 __all__ = [
     "BATCH_ROWS",
     "BATCH_SECONDS",
     "CHUNK_RECORDS",
     "IN_FLIGHT_PER_WORKER",
+    "LOST",
     "RunSummary",
     "find_records",
     "identify_chunk",
     "identify_record",
     "identify_records",
+    "task_key",
 ]
 
 #: rows per store transaction
@@ -58,6 +73,8 @@ BATCH_SECONDS = 1.0
 CHUNK_RECORDS = 16
 #: tasks submitted per worker ahead of the results
 IN_FLIGHT_PER_WORKER = 4
+#: the ``status`` of a row that is not stored: the record was lost for this run
+LOST = "lost"
 
 
 @dataclass
@@ -72,14 +89,19 @@ class RunSummary:
         Files whose content another matched file has too (identified once).
     already_stored : int
         Records skipped because the store had their hash.
+    other_settings : int
+        Of those, records stored with another method or model order than this run's.
+    retried : int
+        Records stored as failed that this run identified again (``retry_failed``).
     submitted : int
-        Records sent to be identified.
+        Records sent to be identified (the retried ones included).
     stored : int
-        Rows written by this run (``ok`` and ``failed``).
+        Rows this run wrote (``ok`` and ``failed``; a retried record's new row too).
     failed : int
-        Of those, records stored as failed.
-    lost : list of str
-        Records whose tasks could not be run (their workers died); not stored.
+        Of those, rows with ``status = "failed"``.
+    lost : dict of str to str
+        Records not identified in this run (I/O errors, dead workers, a broken
+        cluster), by path, with the reason; not stored, so the next run retries them.
     seconds : float
         Wall time of the run [s].
     """
@@ -87,10 +109,12 @@ class RunSummary:
     files: int = 0
     duplicates: int = 0
     already_stored: int = 0
+    other_settings: int = 0
+    retried: int = 0
     submitted: int = 0
     stored: int = 0
     failed: int = 0
-    lost: list[str] = field(default_factory=list)
+    lost: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
 
 
@@ -109,13 +133,20 @@ def find_records(pattern: str) -> list[Path]:
     return paths
 
 
-def _failed_row(path: str, data_hash: str, reason: str) -> dict[str, Any]:
+def _reason(exc: BaseException) -> str:
+    """``Class: message`` of an exception, on one line."""
+    text = " ".join(str(exc).split())
+    return f"{exc.__class__.__name__}: {text}" if text else exc.__class__.__name__
+
+
+def _row(path: str, data_hash: str, order: int, status: str, reason: str) -> dict[str, Any]:
     return {
         "data_hash": data_hash,
         "path": path,
         "package_version": __version__,
         "method": METHOD,
-        "status": "failed",
+        "order": order,
+        "status": status,
         "reason": reason,
     }
 
@@ -135,20 +166,32 @@ def identify_record(path: str, data_hash: str, order: int = ORDER) -> dict[str, 
     Returns
     -------
     dict
-        A row for :meth:`Store.add`: ``status`` ``"ok"``, or ``"failed"`` with
-        ``reason`` when the record is unusable (:class:`feeddrive.FeedDriveError`)
-        or unreadable (``OSError``).
+        A row for :meth:`Store.add`, checked (:func:`feeddrive.fleet.store.check_row`):
+        ``status`` ``"ok"``, or ``"failed"`` with ``reason`` (``Class: message``)
+        when anything about this record goes wrong (the analysis refuses it, a
+        value does not fit the store, any other error of the analysis); or a row
+        with ``status`` :data:`LOST` and the reason, not to be stored, when the
+        file cannot be read (``OSError``) or memory runs out.
     """
     try:
         result = analyse(path, order=order)
-    except (FeedDriveError, OSError) as exc:
-        return _failed_row(path, data_hash, f"{exc.__class__.__name__}: {exc}")
-    return {**result, "data_hash": data_hash, "path": path, "status": "ok"}
+        return check_row({**result, "data_hash": data_hash, "path": path, "status": "ok"})
+    except (OSError, MemoryError) as exc:  # the machine's fault: try again next run
+        return _row(path, data_hash, order, LOST, _reason(exc))
+    except Exception as exc:  # this record's fault (FeedDriveError) or the analysis's
+        return _row(path, data_hash, order, "failed", _reason(exc))
 
 
 def identify_chunk(items: Sequence[tuple[str, str]], order: int = ORDER) -> list[dict[str, Any]]:
     """The rows of several records, ``items`` as (path, hash) pairs (one task)."""
     return [identify_record(path, digest, order) for path, digest in items]
+
+
+def task_key(chunk: Sequence[tuple[str, str]], order: int) -> str:
+    """The dask key of the task identifying ``chunk``: a token of every record and setting."""
+    from dask.base import tokenize
+
+    return f"feeddrive-identify-{tokenize(list(chunk), order, METHOD, __version__)}"
 
 
 Chunk = list[tuple[str, str]]
@@ -172,7 +215,7 @@ def _run_on(client: Any, tasks: Sequence[tuple[str, str]], order: int) -> Iterat
 
     def submit() -> Any:
         chunk = queue.popleft()
-        key = f"feeddrive-identify-{chunk[0][1]}-{len(chunk)}"
+        key = task_key(chunk, order)
         future = client.submit(identify_chunk, chunk, order, key=key, retries=0)
         chunks[future.key] = chunk
         return future
@@ -186,7 +229,7 @@ def _run_on(client: Any, tasks: Sequence[tuple[str, str]], order: int) -> Iterat
             running.add(submit())
         try:
             outcome: list[dict[str, Any]] | BaseException = future.result()
-        except Exception as exc:  # the task's own error or its workers' deaths: judged below
+        except Exception as exc:  # the task as a whole: its workers died, the cluster broke
             outcome = exc
         future.release()
         yield chunk, outcome
@@ -219,6 +262,7 @@ def identify_records(
     scheduler: str | None = None,
     workers: int | None = None,
     order: int = ORDER,
+    retry_failed: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> RunSummary:
     """Identify every record not yet in ``store`` and store one row per record.
@@ -238,6 +282,8 @@ def identify_records(
         CPU count); 0 runs every record in this process, without Dask.
     order : int
         Model order of the step's pulse transfer function.
+    retry_failed : bool
+        Identify again the records stored as failed, and replace their rows.
     progress : callable, optional
         ``progress(done, total)`` after each result, ``total`` the records submitted.
 
@@ -253,11 +299,24 @@ def identify_records(
     summary = RunSummary(files=len(paths))
     hashes: dict[str, str] = {}
     for p in paths:
-        hashes.setdefault(file_hash(p), str(Path(p).resolve()))
-    summary.duplicates = len(paths) - len(hashes)
-    stored = store.stored(hashes)
-    summary.already_stored = len(stored)
-    tasks = [(path, digest) for digest, path in hashes.items() if digest not in stored]
+        try:
+            digest = file_hash(p)
+        except OSError as exc:  # unreadable now: lost for this run, like a read in a task
+            summary.lost[str(Path(p).resolve())] = _reason(exc)
+            continue
+        hashes.setdefault(digest, str(Path(p).resolve()))
+    summary.duplicates = len(paths) - len(summary.lost) - len(hashes)
+    known = store.stored(hashes)
+    retry = {h for h, row in known.items() if retry_failed and row.status == "failed"}
+    kept = [row for h, row in known.items() if h not in retry]
+    summary.already_stored = len(kept)
+    summary.retried = len(retry)
+    summary.other_settings = sum(
+        row.method != METHOD or (row.order is not None and row.order != order) for row in kept
+    )
+    tasks = [
+        (path, digest) for digest, path in hashes.items() if digest not in known or digest in retry
+    ]
     summary.submitted = len(tasks)
     if not tasks:
         summary.seconds = time.perf_counter() - start
@@ -270,7 +329,7 @@ def identify_records(
             client, cluster = _start_client(scheduler, workers or os.cpu_count() or 1)
         outcomes = _run_on(client, tasks, order)
     try:
-        _consume(outcomes, store, summary, progress)
+        _consume(outcomes, store, summary, progress, replace_failed=retry_failed)
     finally:
         if cluster is not None:
             client.close()
@@ -284,30 +343,34 @@ def _consume(
     store: Store,
     summary: RunSummary,
     progress: Callable[[int, int], None] | None,
+    *,
+    replace_failed: bool,
 ) -> None:
-    """Write the outcomes to the store in batches as they arrive."""
-    from distributed import KilledWorker
-
+    """Write the outcomes to the store in batches as they arrive; note the lost records."""
     batch: list[dict[str, Any]] = []
     last = time.monotonic()
 
     def flush() -> None:
         nonlocal last
-        summary.stored += store.add(batch)
-        summary.failed += sum(row["status"] == "failed" for row in batch)
+        added = store.add(batch, replace_failed=replace_failed)
+        summary.stored += len(added)
+        summary.failed += sum(
+            row["status"] == "failed" and row["data_hash"] in added for row in batch
+        )
         batch.clear()
         last = time.monotonic()
 
     done = 0
     try:
         for chunk, outcome in outcomes:
-            if isinstance(outcome, KilledWorker):
-                summary.lost.extend(path for path, _ in chunk)
-            elif isinstance(outcome, BaseException):
-                reason = f"{outcome.__class__.__name__}: {outcome}"
-                batch.extend(_failed_row(path, digest, reason) for path, digest in chunk)
+            if isinstance(outcome, BaseException):  # the whole task: none of its records is known
+                summary.lost.update((path, _reason(outcome)) for path, _ in chunk)
             else:
-                batch.extend(outcome)
+                for row in outcome:
+                    if row["status"] == LOST:
+                        summary.lost[row["path"]] = row["reason"]
+                    else:
+                        batch.append(row)
             done += len(chunk)
             if progress is not None:
                 progress(done, summary.submitted)

@@ -1,7 +1,9 @@
 """Per-axis trends of the stored identifications, drift detection, alarms, and their scoring.
 
 For every axis the stored rows (``status = "ok"``) become series over the day
-of the fleet's log (whole days since the earliest record's date, UTC). The
+of the fleet's log: the stored ``day`` of each record (whole days since the
+fleet's first day, as the record gives it), so a store that holds only part of
+the log keeps every record on its own day. The
 first :attr:`Detector.baseline_days` days give each axis its own baseline:
 the median and the scatter (1.4826 x the median absolute deviation, at least
 :attr:`Detector.sigma_floor` of the median) of its resonance frequency, and
@@ -91,9 +93,10 @@ class Detector:
     window : int
         Records in the rolling medians.
     resonance_drop : float
-        Relative drop of the resonance median that alarms at once.
+        Relative drop of the resonance median that alarms at once (0 < drop < 1).
     sigmas : float
-        Smallest change of a median rule in baseline sigmas of the single records.
+        Smallest change of a median rule in baseline sigmas of the single records
+        (>= 0; 0: the relative thresholds alone).
     friction_rise : float
         Relative rise of the friction that alarms.
     gain_change : float
@@ -126,8 +129,21 @@ class Detector:
             "gain_change",
         ):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+            if not (_number(value) and value > 0):
                 raise ParameterError(f"{name} == {value!r}, must be > 0")
+        if not (_number(self.resonance_drop) and 0 < self.resonance_drop < 1):
+            raise ParameterError(
+                f"resonance_drop == {self.resonance_drop!r}, must be a fraction in (0, 1)"
+            )
+        if not (_number(self.sigmas) and self.sigmas >= 0):
+            raise ParameterError(f"sigmas == {self.sigmas!r}, must be >= 0")
+
+
+def _number(value: object) -> bool:
+    """Whether ``value`` is a finite real number (not a bool)."""
+    return (
+        isinstance(value, int | float) and not isinstance(value, bool) and bool(np.isfinite(value))
+    )
 
 
 @dataclass(frozen=True)
@@ -165,8 +181,9 @@ class AxisTrend:
     resonance_hz, damping, dc_gain, friction_n : ndarray
         The identified values of each record ([Hz], -, [m/s per V], [N]).
     baseline : dict
-        ``resonance_hz``, ``sigma_hz``, ``friction_n``, ``dc_gain`` of the baseline,
-        ``end_day`` its last day; empty when the axis has too few baseline records.
+        ``resonance_hz``, ``sigma_hz``, ``friction_n``, ``sigma_friction``,
+        ``dc_gain``, ``sigma_gain`` of the baseline (medians; scatters, the last
+        two relative); empty when the axis has too few baseline records.
     cusum : ndarray
         The resonance CUSUM after each record [baseline sigma] (0 in the baseline).
     drift : dict of str to ndarray
@@ -185,15 +202,12 @@ class AxisTrend:
     drift: Mapping[str, np.ndarray] = field(repr=False)
 
 
-def _days(time: pd.Series, origin: pd.Timestamp) -> np.ndarray:
-    return ((time - origin) // pd.Timedelta(days=1)).to_numpy(dtype=int)
-
-
 def _rolling_median(x: np.ndarray, window: int) -> np.ndarray:
     return pd.Series(x).rolling(window, min_periods=1).median().to_numpy()
 
 
-def _axis_trend(axis: str, rows: pd.DataFrame, days: np.ndarray, det: Detector) -> AxisTrend:
+def _axis_trend(axis: str, rows: pd.DataFrame, det: Detector) -> AxisTrend:
+    days = rows["day"].to_numpy(dtype=int)
     f = rows["resonance_hz"].to_numpy(dtype=float)
     gain = rows["dc_gain"].to_numpy(dtype=float)
     fric = rows["friction_n"].to_numpy(dtype=float)
@@ -213,7 +227,6 @@ def _axis_trend(axis: str, rows: pd.DataFrame, days: np.ndarray, det: Detector) 
             "sigma_friction": 1.4826 * float(np.median(np.abs(fric[base] - r0))) / r0,
             "dc_gain": g0,
             "sigma_gain": 1.4826 * float(np.median(np.abs(gain[base] - g0))) / g0,
-            "end_day": float(days[base][-1]),
         }
         s = 0.0
         for k in np.flatnonzero(~base):
@@ -236,7 +249,8 @@ def trends_of(frame: pd.DataFrame, detector: Detector | None = None) -> dict[str
     Parameters
     ----------
     frame : pandas.DataFrame
-        Rows of :meth:`feeddrive.fleet.store.Store.frame` (``status = "ok"``).
+        Rows of :meth:`feeddrive.fleet.store.Store.frame` (``status = "ok"``);
+        rows without a ``day`` or a figure are left out.
     detector : Detector, optional
         Thresholds (default :class:`Detector`).
 
@@ -246,14 +260,13 @@ def trends_of(frame: pd.DataFrame, detector: Detector | None = None) -> dict[str
         By axis id, sorted.
     """
     det = detector or Detector()
-    need = ["axis", "time", "resonance_hz", "damping", "dc_gain", "friction_n"]
+    need = ["axis", "day", "time", "resonance_hz", "damping", "dc_gain", "friction_n"]
     rows = frame.dropna(subset=need)
     if rows.empty:
         return {}
-    origin = rows["time"].min().floor("D")
     out = {}
-    for axis, group in rows.sort_values(["axis", "time"]).groupby("axis", sort=True):
-        out[str(axis)] = _axis_trend(str(axis), group, _days(group["time"], origin), det)
+    for axis, group in rows.sort_values(["axis", "day", "time"]).groupby("axis", sort=True):
+        out[str(axis)] = _axis_trend(str(axis), group, det)
     return out
 
 
