@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -17,70 +18,31 @@ from feeddrive.design.verify import FIGURES
 runner = CliRunner()
 
 
-@pytest.fixture(scope="module")
-def result_json(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("design")
-    csv = folder / "step.csv"
-    out = folder / "result.json"
-    for args in (
-        [
-            "simulate",
-            "--preset",
-            "paper",
-            "--input",
-            "vrv",
-            "--signal",
-            "step",
-            "--amplitude",
-            "1.0",
-            "--dt",
-            "0.004",
-            "--samples",
-            "100",
-            "--out",
-            str(csv),
-        ],
-        [
-            "identify",
-            str(csv),
-            "--input",
-            "vrv",
-            "--output",
-            "v_p",
-            "--orders",
-            "2-5",
-            "--delay",
-            "2",
-            "--initial",
-            "zero",
-            "--json",
-            str(out),
-        ],
+def identify_step(folder: Path, signal: str, output: str, amplitude: float, delay: int) -> Path:
+    """Simulate the paper preset's step test of ``signal`` and identify it; the result JSON."""
+    csv, out = folder / f"{signal}.csv", folder / f"{signal}.json"
+    for line in (
+        f"simulate --preset paper --input {signal} --signal step --amplitude {amplitude} "
+        f"--dt 0.004 --samples 100 --out {csv}",
+        f"identify {csv} --input {signal} --output {output} --orders 2-5 --delay {delay} "
+        f"--initial zero --json {out}",
     ):
-        res = runner.invoke(app, args)
+        res = runner.invoke(app, shlex.split(line))
         assert res.exit_code == 0, res.output
     return out
+
+
+@pytest.fixture(scope="module")
+def result_json(tmp_path_factory) -> Path:
+    return identify_step(tmp_path_factory.mktemp("design"), "vrv", "v_p", 1.0, 2)
 
 
 @pytest.fixture(scope="module")
 def design_run(result_json: Path):
     folder = result_json.parent / "out"
     doc = folder / "design.json"
-    res = runner.invoke(
-        app,
-        [
-            "design",
-            str(result_json),
-            "--monte-carlo",
-            "4",
-            "--seed",
-            "3",
-            "--out",
-            str(folder),
-            "--json",
-            str(doc),
-        ],
-    )
+    line = f"design {result_json} --monte-carlo 4 --seed 3 --out {folder} --json {doc}"
+    res = runner.invoke(app, shlex.split(line))
     assert res.exit_code == 0, res.output
     return json.loads(doc.read_text()), folder
 
@@ -116,21 +78,8 @@ def test_page_embeds_the_closed_loop_responses_and_the_json_numbers(design_run):
 
 def test_order_and_method_options(result_json: Path, tmp_path: Path):
     doc = tmp_path / "lq.json"
-    res = runner.invoke(
-        app,
-        [
-            "design",
-            str(result_json),
-            "--order",
-            "4",
-            "--method",
-            "lq",
-            "--monte-carlo",
-            "0",
-            "--json",
-            str(doc),
-        ],
-    )
+    line = f"design {result_json} --order 4 --method lq --monte-carlo 0 --json {doc}"
+    res = runner.invoke(app, shlex.split(line))
     assert res.exit_code == 0, res.output
     d = json.loads(doc.read_text())
     assert d["controller"]["method"] == "lq" and d["model"]["order"] == 4
@@ -140,54 +89,11 @@ def test_order_and_method_options(result_json: Path, tmp_path: Path):
 def test_load_model_predicts_the_load_deflection(result_json: Path, tmp_path: Path):
     """The paper's Table 2 model (F_L to x_p) predicts each loop's peak deflection from the
     models alone, within 10 % of the nonlinear drive's (measured: -3 % and +2 %)."""
-    csv, load_json, doc = tmp_path / "load.csv", tmp_path / "load.json", tmp_path / "d.json"
-    for args in (
-        [
-            "simulate",
-            "--preset",
-            "paper",
-            "--input",
-            "fl",
-            "--signal",
-            "step",
-            "--amplitude",
-            "10230",
-            "--dt",
-            "0.004",
-            "--samples",
-            "100",
-            "--out",
-            str(csv),
-        ],
-        [
-            "identify",
-            str(csv),
-            "--input",
-            "fl",
-            "--output",
-            "x_p",
-            "--orders",
-            "2-5",
-            "--delay",
-            "1",
-            "--initial",
-            "zero",
-            "--json",
-            str(load_json),
-        ],
-        [
-            "design",
-            str(result_json),
-            "--load-result",
-            str(load_json),
-            "--monte-carlo",
-            "0",
-            "--json",
-            str(doc),
-        ],
-    ):
-        res = runner.invoke(app, args)
-        assert res.exit_code == 0, res.output
+    load_json = identify_step(tmp_path, "fl", "x_p", 10230.0, 1)
+    doc = tmp_path / "d.json"
+    line = f"design {result_json} --load-result {load_json} --monte-carlo 0 --json {doc}"
+    res = runner.invoke(app, shlex.split(line))
+    assert res.exit_code == 0, res.output
     d = json.loads(doc.read_text())
     for side in ("baseline", "design"):
         predicted = d["predicted_load_peak_deflection"][side]
