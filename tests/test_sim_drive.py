@@ -164,3 +164,58 @@ def test_bad_amplifier_and_step():
 def test_closed_position_loop_follows_a_position_step(paper):
     rec = paper.simulate(xr=signals.step(1e-3), dt=DT, samples=500, position_loop="closed")
     assert rec["x_p"][-1] == pytest.approx(1e-3, rel=0.05)
+
+
+#: a drive retuned for the circulating-current converter (docs/simulator.md, second study)
+CCM_PARAMS = {
+    "line_voltage": 286.26, "R": 0.7719, "La": 0.011105, "Kt": 0.736057, "Kb": 0.736057,
+    "M1": 10796.5, "M2": 698.17, "K": 54630697.0, "c1": 1.8228, "c2": 3174.58,
+    "Fc": 50.595, "Fs": 50.595, "Ktac": 0.045021, "Kv": 55.7016, "tau1": 0.04254,
+    "tau2": 2.32145, "tau3": 0.026708, "tau4": 0.002009,
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def ccm():
+    return FeedDrive(DriveParams(**CCM_PARAMS), amplifier="ccm")
+
+
+@pytest.mark.parametrize("kind", ["vrv_step", "fl_step"])
+def test_circulating_current_converter_agrees_with_solve_ivp(ccm, kind):
+    kwargs = {"vrv": signals.step(1.0)} if kind == "vrv_step" else {"fl": signals.step(10230.0)}
+    rec = ccm.simulate(**kwargs, dt=DT, samples=N)
+    ref = reference_simulate(ccm, **kwargs, dt=DT, samples=N, rtol=1e-9)
+    assert np.max(np.abs(rec["x_p"] - ref["x_p"])) / np.max(np.abs(ref["x_p"])) < 1e-4
+
+
+def test_circulating_current_converter_conducts_both_ways(ccm):
+    """The fired pair carries the current through zero: after the first firing it never
+    stops (a circulating-current-free bridge would hold it at zero between pulses)."""
+    rec = ccm.simulate(vrv=signals.step(0.05), dt=1e-4, duration=0.1)
+    i = rec["i_a"][rec.t > 0.02]
+    assert i.min() < -1.0 and i.max() > 1.0
+    assert np.count_nonzero(i == 0.0) == 0
+    scr = FeedDrive(ccm.params).simulate(vrv=signals.step(0.05), dt=1e-4, duration=0.1)
+    assert np.count_nonzero(scr["i_a"][scr.t > 0.02] == 0.0) > 0  # extinction in the SCR model
+
+
+def test_the_circulating_current_drive_reaches_the_tables(ccm):
+    """With the circulating-current converter, the retuned drive meets the table targets
+    that the SCR preset misses (measured: Table 1 within 0.071, Table 2 within 0.028,
+    order-3 errors 2.3x the paper's, order-4 pole-zero distance 0.026, A-tilde +0.9 %)."""
+    from feeddrive.paper import TABLE1, TABLE2, pole_distances, printed_roots, printed_table
+
+    t1, t2 = TABLE1.scan(ccm), TABLE2.scan(ccm)
+    assert (t1.recommended_order, t2.recommended_order) == (3, 4)
+    assert pole_distances(t1.models[3].poles, printed_roots(TABLE1, 3)[0]).max() < 0.08
+    assert pole_distances(t2.models[4].poles, printed_roots(TABLE2, 4)[0]).max() < 0.03
+    ours, paper = t1.table.loc[3], printed_table(TABLE1).loc[3]
+    for col in ("equation_error", "response_error"):
+        assert 1 / 3 < ours[col] / paper[col] < 3
+    assert t1.table.at[4, "pole_zero_distance"] < 0.05
+    assert abs(t1.table.at[4, "a_tilde"] / t1.table.at[3, "a_tilde"] - 1) < 0.01
+
+
+def test_unknown_amplifier_is_named():
+    with pytest.raises(ParameterError, match="'scr', 'ccm', 'ideal'"):
+        FeedDrive(amplifier="pwm")

@@ -16,13 +16,15 @@ from feeddrive.sim.params import DriveParams
 from feeddrive.sim.presets import paper_params
 from feeddrive.sim.record import SimRecord
 
-__all__ = ["FeedDrive", "DEFAULT_LINE_PHASE"]
+__all__ = ["FeedDrive", "DEFAULT_LINE_PHASE", "AMPLIFIERS"]
 
 InputLike = Signal | np.ndarray | Callable[[np.ndarray], np.ndarray] | float | None
 
 #: line angle at t = 0 [rad] unless an experiment says otherwise: the test starts
 #: at a positive-going zero crossing of the line voltage.
 DEFAULT_LINE_PHASE = 0.0
+#: the amplifier models (see :class:`FeedDrive`)
+AMPLIFIERS = ("scr", "ccm", "ideal")
 
 
 class FeedDrive:
@@ -32,10 +34,14 @@ class FeedDrive:
     ----------
     params : DriveParams, optional
         The axis (default: :meth:`DriveParams` defaults; see :meth:`paper`).
-    amplifier : {"scr", "ideal"}
+    amplifier : {"scr", "ccm", "ideal"}
         ``"scr"`` simulates the firing of the single-phase full-wave dual
-        converter; ``"ideal"`` replaces it by its average gain K_SCR (no firing,
-        no voltage limit), the linear limit.
+        converter (circulating-current free: a bank conducts one way, its current
+        extinguishes, the other bank takes over); ``"ccm"`` a circulating-current
+        dual converter (the fired pair conducts both ways, so the current never
+        stops and no bank change-over is needed; bank 1's firing angle sets the
+        voltage); ``"ideal"`` replaces the converter by its average gain K_SCR
+        (no firing, no voltage limit), the linear limit.
     h_max : float
         Largest integration step [s].
     """
@@ -43,8 +49,8 @@ class FeedDrive:
     def __init__(
         self, params: DriveParams | None = None, *, amplifier: str = "scr", h_max: float = 1e-4
     ) -> None:
-        if amplifier not in ("scr", "ideal"):
-            raise ParameterError(f"amplifier == {amplifier!r}, must be 'scr' or 'ideal'")
+        if amplifier not in AMPLIFIERS:
+            raise ParameterError(f"amplifier == {amplifier!r}, must be one of {AMPLIFIERS}")
         if not (isinstance(h_max, (int, float)) and 0 < h_max <= 1e-3):
             raise ParameterError(f"h_max == {h_max!r}, must be in (0, 1e-3] s")
         self.params = params if params is not None else DriveParams()
@@ -64,6 +70,16 @@ class FeedDrive:
     def linearize(self, delay: float | None = None) -> LinearDrive:
         """The linearized drive as python-control objects (see :func:`feeddrive.sim.linearize`)."""
         return linearize(self.params, delay=delay)
+
+    def options(self, line_phase: float, position_loop: str = "open") -> tuple[float, ...]:
+        """The compiled equations' options: line phase [rad], ideal amplifier, closed
+        position loop, circulating-current converter (see ``feeddrive.sim.equations``)."""
+        return (
+            float(line_phase),
+            float(self.amplifier == "ideal"),
+            float(position_loop == "closed"),
+            float(self.amplifier == "ccm"),
+        )
 
     def simulate(
         self,
@@ -109,11 +125,7 @@ class FeedDrive:
             for name, v in (("vrv", vrv), ("fl", fl), ("xr", xr))
         ]
         p = tuple(self.params.to_array())  # tuples: passed by value in the compiled loop
-        opts = (
-            float(line_phase),
-            float(self.amplifier == "ideal"),
-            float(position_loop == "closed"),
-        )
+        opts = self.options(line_phase, position_loop)
         x = np.zeros(N_STATES)
         mode = initial_mode(p, opts)
         breaks = np.unique(np.concatenate([s.t for s in sigs]))

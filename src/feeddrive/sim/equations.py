@@ -64,8 +64,9 @@ P_TAU4 = _P["tau4"]
 P_KE = _P["Ke"]
 P_KC = _P["Kc"]
 
-# options: line phase at t = 0 [rad], ideal amplifier (0/1), position loop closed (0/1)
-O_PHASE, O_IDEAL, O_CLOSED = 0, 1, 2
+# options: line phase at t = 0 [rad], ideal amplifier (0/1), position loop closed (0/1),
+# circulating-current converter (0/1: the fired pair conducts both ways, no extinction)
+O_PHASE, O_IDEAL, O_CLOSED, O_CCM = 0, 1, 2, 3
 
 X_I, X_TH, X_W, X_XP, X_VP, X_Z1, X_Z2 = range(7)
 N_STATES = 7
@@ -222,9 +223,10 @@ def events(
     for j in range(N_EVENTS):
         g[j] = np.nan
     if opts[O_IDEAL] == 0.0:
+        ccm = opts[O_CCM] != 0.0
         vc = control_voltage(t, x, p, opts, u0, u1)
         if mode[M_FIRED] == 0:
-            if mode[M_COND] == 1:
+            if mode[M_COND] == 1 or ccm:  # a circulating-current converter keeps bank 1
                 g[EV_FIRE] = timing_cosine(t, mode, p, opts) - firing_level(vc, mode[M_BANK], p)
             else:
                 bank = 1 if vc >= 0.0 else -1
@@ -232,7 +234,9 @@ def events(
                     timing_cosine(t, mode, p, opts) - firing_level(vc, bank, p),
                     (p[P_DB] - abs(vc)) / p[P_VREF],
                 )
-        if mode[M_COND] == 1:
+        if ccm:
+            pass  # current flows both ways: no extinction, no turn-on
+        elif mode[M_COND] == 1:
             g[EV_EXTINCT] = mode[M_BANK] * x[X_I]
         elif mode[M_ARMED] == 1:
             g[EV_TURNON] = -mode[M_BANK] * (
@@ -279,14 +283,15 @@ def apply_event(
 ) -> None:
     """Change the mode (and clip the state) for event ``ev`` happening at ``t``."""
     if ev == EV_FIRE:
-        if mode[M_COND] == 0:
+        ccm = opts[O_CCM] != 0.0
+        if mode[M_COND] == 0 and not ccm:
             vc = control_voltage(t, x, p, opts, u0, u1)
             mode[M_BANK] = 1 if vc >= 0.0 else -1
         h = 1 if mode[M_HALF] % 2 == 0 else -1
         mode[M_PAIR] = mode[M_BANK] * h
         mode[M_FIRED] = 1
         mode[M_ARMED] = 1
-        if mode[M_COND] == 0 and forward_biased(t, x, mode, p, opts):
+        if mode[M_COND] == 0 and (ccm or forward_biased(t, x, mode, p, opts)):
             mode[M_COND] = 1
     elif ev == EV_EXTINCT:
         mode[M_COND] = 0

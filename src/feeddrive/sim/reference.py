@@ -64,7 +64,7 @@ def reference_simulate(
     for s in sigs:
         args += [s.t, s.v, float(s.tail_slope)]
     p = tuple(drive.params.to_array())
-    opts = (float(line_phase), float(drive.amplifier == "ideal"), 0.0)
+    opts = drive.options(line_phase)
     scr = opts[O_IDEAL] == 0.0
     x = np.zeros(N_STATES)
     mode = initial_mode(p, opts)

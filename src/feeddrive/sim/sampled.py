@@ -119,7 +119,7 @@ def simulate_sampled(
     v_r, a_r = reference_derivatives(xr_sig, t)
 
     p = tuple(drive.params.to_array())
-    opts = (float(line_phase), float(drive.amplifier == "ideal"), 0.0)
+    opts = drive.options(line_phase)
     x = np.zeros(N_STATES)
     mode = initial_mode(p, opts)
     breaks = np.unique(np.concatenate([fl_sig.t, t]))
