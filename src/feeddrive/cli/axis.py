@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
@@ -16,6 +15,7 @@ from feeddrive.greybox import PARAMETERS, UNITS, AxisParameters, identify_axis
 from feeddrive.io import read
 
 from ._app import app
+from .report import is_stdout, write_json
 
 
 def parameter_table(result: AxisParameters) -> Table:
@@ -69,11 +69,9 @@ def axis(
     err = Console(stderr=True)
     err.print(f"axis: {len(data)} samples, dt = {data.dt:g} s, force gain {force_gain:g}")
     result = identify_axis(data, cutoff_hz=cutoff, asymmetric=asymmetric)
-    text = json.dumps(result.to_dict(), indent=2, allow_nan=False)
-    if json_out is not None and str(json_out) == "-":
-        typer.echo(text)
+    if is_stdout(json_out):
+        write_json(result.to_dict(), json_out)
         return
     Console().print(parameter_table(result))
     if json_out is not None:
-        json_out.write_text(text + "\n")
-        err.print(f"wrote {json_out}")
+        write_json(result.to_dict(), json_out)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -27,7 +26,7 @@ from feeddrive.report.result import IdentificationResult, load_result
 from feeddrive.sim import DriveParams, FeedDrive
 
 from ._app import app
-from .report import output_folder
+from .report import output_folder, write_json
 
 
 class DesignMethod(StrEnum):
@@ -104,15 +103,6 @@ def figures_table(res: DesignResult) -> Table:
     return table
 
 
-def write_json(doc: dict[str, Any], path: Path) -> None:
-    """The result as JSON (``-``: stdout)."""
-    text = json.dumps(doc, indent=2, allow_nan=False)
-    if str(path) == "-":
-        typer.echo(text)
-    else:
-        path.write_text(text + "\n", encoding="utf-8")
-
-
 @app.command()
 def design(
     result: Annotated[Path, typer.Argument(help="Result JSON of 'feeddrive identify --json'.")],
@@ -186,7 +176,7 @@ def design(
             load_model=load_model(load_json) if load_json is not None else None,
         )
     err.print(figures_table(res))
-    predicted = res.predicted_load_peaks()
+    predicted = res.predicted_load_peaks
     if predicted is not None:
         err.print(
             "peak load deflection predicted from the models: "
@@ -213,5 +203,3 @@ def design(
         err.print(f"wrote {page}")
     if json_out is not None:
         write_json(res.to_dict(), json_out)
-        if str(json_out) != "-":
-            err.print(f"wrote {json_out}")

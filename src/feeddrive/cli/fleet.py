@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -21,7 +20,7 @@ from feeddrive.fleet.store import Store
 from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
 
 from ._app import app
-from .report import output_folder
+from .report import is_stdout, output_folder, write_json
 
 fleet_app = typer.Typer(
     name="fleet",
@@ -175,17 +174,13 @@ def trends(
     contract = {
         "alarms": [{"axis": a.axis, "day": a.day, "kind": a.kind, "score": a.score} for a in alarms]
     }
-    text = json.dumps(contract, indent=2, allow_nan=False)
-    if json_out is not None and str(json_out) == "-":
-        typer.echo(text)
-    else:
+    if not is_stdout(json_out):
         console = Console(width=120)
         console.print(_alarm_table(alarms, f"{len(alarms)} alarms on {len(series)} axes"))
         if result is not None:
             console.print(escape(result.summary()))
-        if json_out is not None:
-            json_out.write_text(text + "\n")
-            typer.echo(f"wrote {json_out}", err=True)
+    if json_out is not None:
+        write_json(contract, json_out)
     if out is not None:
         page = write_trends_page(
             output_folder(out) / "trends.html",

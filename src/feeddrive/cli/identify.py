@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Literal
@@ -18,6 +17,7 @@ from feeddrive.ident.summary import scan_cells
 from feeddrive.preprocess import merge
 
 from ._app import app
+from .report import is_stdout, write_json
 
 
 class Initial(StrEnum):
@@ -130,13 +130,11 @@ def identify(
         "input_unit": data.input_unit,
         "output_unit": data.output_unit,
     }
-    text = json.dumps(result, indent=2, allow_nan=False)
-    if json_out is not None and str(json_out) == "-":
-        typer.echo(text)
+    if is_stdout(json_out):
+        write_json(result, json_out)
         return
     out = Console(width=max(100, 20 * (len(scan.orders) + 2)))
     out.print(scan_table(scan))
     out.print(verdict_table(scan))
     if json_out is not None:
-        json_out.write_text(text + "\n")
-        err.print(f"wrote {json_out}")
+        write_json(result, json_out)

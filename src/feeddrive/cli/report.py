@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
-from typing import Annotated, cast
+from typing import Annotated, Any, cast
 
 import typer
 
@@ -28,6 +29,21 @@ def output_folder(path: Path) -> Path:
         raise DataError(f"--out {path} is a file, must be a folder")
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def is_stdout(path: Path | None) -> bool:
+    """True when a ``--json`` path is ``-``: the JSON goes to standard output, alone."""
+    return path is not None and str(path) == "-"
+
+
+def write_json(doc: Any, path: Path) -> None:
+    """Write ``doc`` as JSON to ``path`` and say so on stderr; to standard output for ``-``."""
+    text = json.dumps(doc, indent=2, allow_nan=False)
+    if is_stdout(path):
+        typer.echo(text)
+    else:
+        path.write_text(text + "\n", encoding="utf-8")
+        typer.echo(f"wrote {path}", err=True)
 
 
 def read_data(result: IdentificationResult) -> IOData | None:

@@ -311,6 +311,24 @@ def _model_modes(plant: DesignPlant) -> np.ndarray:
     return _s_plane(np.linalg.eigvals(plant.ss.A), plant.dt)
 
 
+#: a complex mode with less damping than this is lightly damped (a resonance)
+LIGHT_DAMPING = 0.1
+#: a pole within this fraction of a mode's natural frequency is that mode
+SAME_MODE = 0.1
+
+
+def _lightly_damped(s: np.ndarray) -> np.ndarray:
+    """Which of the modes s [1/s] are complex with damping below :data:`LIGHT_DAMPING`."""
+    return (np.abs(s.imag) > 1e-9) & (-s.real < LIGHT_DAMPING * np.abs(s))
+
+
+def _kept_resonances(s: np.ndarray, plant: DesignPlant) -> np.ndarray:
+    """Which of the poles s [1/s] are (within :data:`SAME_MODE`) a lightly damped model mode."""
+    modes = _model_modes(plant)
+    light = modes[_lightly_damped(modes)]
+    return np.array([np.any(np.abs(light - si) < SAME_MODE * np.abs(light)) for si in s], bool)
+
+
 def _target_poles(plant: DesignPlant, spec: DesignSpec) -> tuple[np.ndarray, dict[str, Any]]:
     """Closed-loop poles (z) for the plant augmented with the error integral."""
     dt = plant.dt
@@ -383,10 +401,8 @@ def _acker(
 def _dominant_frequency(poles: np.ndarray, plant: DesignPlant) -> float:
     """|s| of the slowest closed-loop pole that is not a kept lightly damped model mode [rad/s]."""
     s = _s_plane(poles, plant.dt)
-    modes = _model_modes(plant)
-    light = modes[(np.abs(modes.imag) > 1e-9) & (-modes.real < 0.1 * np.abs(modes))]
-    keep = [si for si in s if not np.any(np.abs(light - si) < 0.1 * np.abs(light))]
-    return float(np.min(np.abs(keep))) if keep else math.inf
+    keep = s[~_kept_resonances(s, plant)]
+    return float(np.min(np.abs(keep))) if keep.size else math.inf
 
 
 def _dlqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray | None:
@@ -448,7 +464,7 @@ def _observer_poles(plant: DesignPlant, w_c: float, speed: float) -> np.ndarray:
     estimate it from the measurement, so no gain at the resonance relies on its frequency.
     """
     s = _model_modes(plant)
-    light = (np.abs(s.imag) > 1e-9) & (-s.real < 0.1 * np.abs(s))
+    light = _lightly_damped(s)
     decay = np.where(np.abs(s.imag) > 1e-9, s.real, np.minimum(s.real, -w_c))
     decay = np.where(light, decay, speed * decay)
     return np.exp((decay + 1j * s.imag) * plant.dt)
@@ -478,10 +494,8 @@ def _warn_slow_observer(observer: np.ndarray, loop: np.ndarray, plant: DesignPla
     dominant poles (those that are not kept, lightly damped model modes)."""
     s_o = _s_plane(observer, plant.dt)
     s_l = _s_plane(loop, plant.dt)
-    modes = _model_modes(plant)
-    light = modes[(np.abs(modes.imag) > 1e-9) & (-modes.real < 0.1 * np.abs(modes))]
-    kept = np.array([np.any(np.abs(light - si) < 0.1 * np.abs(light)) for si in s_l], bool)
-    damped = -s_o.real >= 0.1 * np.abs(s_o)
+    kept = _kept_resonances(s_l, plant)
+    damped = ~_lightly_damped(s_o)
     if not (np.any(damped) and np.any(~kept)):
         return
     slowest, dominant = np.min(-s_o.real[damped]), np.min(-s_l.real[~kept])
@@ -662,15 +676,12 @@ def _warn_resonance(
 ) -> None:
     """Warn when a lightly damped open-loop mode (damping < 0.1) is moved by more than 10 %
     (of its frequency) by the state feedback (``what="design"``) or the observer."""
-    z_open = np.linalg.eigvals(plant.ss.A)
-    s_open = _s_plane(z_open, plant.dt)
+    s_open = _model_modes(plant)
     s_closed = _s_plane(poles, plant.dt)
-    for s in s_open[(np.abs(s_open.imag) > 1e-9) & (s_open.imag > 0)]:
+    for s in s_open[_lightly_damped(s_open) & (s_open.imag > 0)]:
         zeta = -s.real / abs(s)
-        if zeta >= 0.1:
-            continue
         moved = np.min(np.abs(s_closed - s)) / abs(s)
-        if moved > 0.1:
+        if moved > SAME_MODE:
             choices[f"{what}_leans_on_resonance"] = True
             warnings.warn(
                 f"the {what} moves the {abs(s) / (2 * np.pi):.1f} Hz resonance (damping "

@@ -119,7 +119,7 @@ def design_sections(
             margin_rows,
         ),
     }
-    predicted = result.predicted_load_peaks()
+    predicted = result.predicted_load_peaks
     if predicted is not None:
         simulated = {"baseline": result.baseline_run.figures, "design": result.design_run.figures}
         tables["load_prediction"] = Table(

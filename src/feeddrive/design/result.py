@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -56,6 +57,7 @@ class DesignResult:
     baseline_monte_carlo: MonteCarlo | None = None
     load_model: PulseTransferFunction | None = None
 
+    @cached_property
     def predicted_load_peaks(self) -> dict[str, float] | None:
         """Peak deflection [m] under the 10230 N load step of each loop, predicted from the
         identified models alone (:func:`feeddrive.design.analysis.load_response`), or None
@@ -68,12 +70,12 @@ class DesignResult:
             for name, c in (("baseline", self.baseline), ("design", self.design))
         }
 
-    @property
+    @cached_property
     def design_margins(self) -> Margins:
         """The design's margins on the model."""
         return margins(self.design)
 
-    @property
+    @cached_property
     def baseline_margins(self) -> Margins:
         """The baseline's margins on the model."""
         return margins(self.baseline)
@@ -103,7 +105,7 @@ class DesignResult:
             },
             "model": {**model.to_dict(), "order": model.order, "output": self.design.plant.output},
             "drive": {"amplifier": self.drive.amplifier, "params": self.drive.params.to_dict()},
-            "predicted_load_peak_deflection": self.predicted_load_peaks(),
+            "predicted_load_peak_deflection": self.predicted_load_peaks,
         }
 
 
