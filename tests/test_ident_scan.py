@@ -16,8 +16,9 @@ from scipy.signal import lfilter, lfiltic
 
 from feeddrive import IOData, ParameterError, RecommendationRule, arx, order_scan
 from feeddrive.ident import Verdict
-from feeddrive.ident.criteria import a_tilde
+from feeddrive.ident.criteria import a_tilde, free_run_sse, step_changes
 from feeddrive.ident.recommend import compute_verdicts, recommend
+from feeddrive.validate import ResidualAnalysis
 from ident_systems import regressor, response, stable_systems
 
 SEEDS = st.integers(0, 2**32 - 1)
@@ -106,6 +107,39 @@ def test_table_against_an_independent_computation() -> None:
     rss = t.equation_error.to_numpy() * n_rows
     f = ((rss[0] - rss[1]) / 2) / (rss[1] / (n_rows - 5))
     assert t.f_pvalue.iat[1] == pytest.approx(stats.f.sf(f, 2, n_rows - 5), rel=1e-9)
+
+
+@pytest.mark.parametrize("initial", ["skip", "zero"])
+def test_error_tests_of_a_merged_record_against_each_experiment(initial: str) -> None:
+    """Whiteness and response error per experiment, errors of the experiments one after another."""
+    rec = _record()
+    data = IOData(u=rec.u, y=rec.y, dt=rec.dt, segments=(120,))
+    scan = order_scan(data, orders=range(2, 6), delay=2, initial=initial)
+    k0 = 5 if initial == "skip" else 0
+    parts = (data[:120], data[120:])
+    for m in range(2, 6):
+        g = scan.models[m]
+        e = np.concatenate([(part.y - g.predict(part))[k0:] for part in parts])
+        white = ResidualAnalysis(e, np.zeros(e.size), data.dt, 25, 0.99)
+        assert scan.table.at[m, "whiteness_statistic"] == pytest.approx(
+            white.whiteness_statistic, rel=1e-9
+        )
+        assert scan.table.at[m, "white"] == white.white
+        sse = 0.0
+        for part in parts:
+            zi = lfiltic(g.b, g.a, part.y[:k0][::-1], part.u[:k0][::-1]) if k0 else None
+            free = lfilter(g.b, g.a, part.u[k0:], zi=zi)[0] if k0 else g.simulate(part.u)
+            sse += np.sum((part.y[k0:] - free) ** 2)
+        assert scan.table.at[m, "response_error"] == pytest.approx(sse / scan.n_rows, rel=1e-9)
+
+
+def test_free_runs_that_overflow_give_inf() -> None:
+    a_t = np.array([[1.0, 1.0], [-0.5, -1.5]])  # stable, unstable
+    b_t = np.array([[0.0, 0.0], [1.0, 1.0]])
+    u = np.ones(5000)
+    sse = free_run_sse(a_t, b_t, u, np.zeros(5000), 0)
+    assert np.isfinite(sse[0]) and sse[1] == np.inf
+    assert step_changes(a_t, b_t, 5000)[1] == np.inf
 
 
 def test_summary_is_laid_out_like_table_1() -> None:

@@ -12,6 +12,7 @@ from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.validate import residual_analysis
+from feeddrive.validate.residuals import autocorrelation, ljung_box, whiteness_limit
 
 DT = 0.004
 A = np.real(np.poly([0.8, 0.5 + 0.6j, 0.5 - 0.6j]))
@@ -129,3 +130,14 @@ def test_correlation_by_lags_equals_the_full_correlation(n_a, n_b, max_lag, seed
     want = {int(lag): v for lag, v in zip(full_lags, full, strict=True)}
     assert lags.tolist() == list(range(-max_lag, max_lag + 1))
     assert np.allclose(r, [want.get(int(lag), 0.0) for lag in lags], atol=1e-12)
+
+
+def test_whiteness_pieces_follow_their_definitions() -> None:
+    e = np.random.default_rng(3).standard_normal(500)
+    r = autocorrelation(e, 4)
+    assert r[1] == pytest.approx(np.sum(e[2:] * e[:-2]) / np.sum(e**2), rel=1e-12)
+    assert ljung_box(r, 500) == pytest.approx(
+        500 * 502 * sum(r[i] ** 2 / (500 - i - 1) for i in range(4)), rel=1e-12
+    )
+    assert whiteness_limit(4, 0.95) == pytest.approx(stats.chi2.ppf(0.95, 4))
+    np.testing.assert_array_equal(autocorrelation(np.zeros(20), 3), np.zeros(3))

@@ -8,6 +8,8 @@ applied to the paper's printed figures as well as to our fits.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -23,6 +25,8 @@ __all__ = [
     "f_pvalue",
     "log_determinant",
     "condition_number",
+    "ErrorSums",
+    "error_sums",
     "free_run_sse",
     "step_changes",
 ]
@@ -100,48 +104,197 @@ def condition_number(singular_values: np.ndarray) -> float:
     return math.inf if s.min() <= 0 else float((s.max() / s.min()) ** 2)
 
 
-# ---------------------------------------------------------------- free runs
+# ------------------------------------------------------ models side by side
 # Several models (the columns of a_t, b_t, padded with zeros to a common order L)
-# are run side by side over one input, so that one pass serves a whole scan.
-# The input is indexed back to k - L, so a run from rest gets L leading zeros.
+# are run over one record together, so that one pass serves a whole scan. The
+# kernels walk the record in blocks of BLOCK instants: each model's terms are
+# summed over a whole block at a time (loops the compiler vectorises, on data in
+# cache), and the last values of a block are kept at the front of its buffer
+# for the next one. Lags reach back to k - L, so a record from rest gets L
+# leading zeros.
+#
+# The response error needs no simulation of its own: with yhat the model driven
+# by u alone (the measured output before the first instant), r = y - yhat obeys
+# A r = A y - B u = e, the equation error, with r = 0 before the first instant.
+# So r is e filtered by 1/A, computed directly rather than as the small
+# difference of two large signals.
 
 _FAST = {"reassoc", "contract"}
+#: Instants per block of the kernels (a block of every model's values stays in cache).
+BLOCK = 512
 
 
-@numba.njit(cache=True, fastmath=_FAST, inline="always")
-def _advance(acc, a_t, b_t, ring, mask, k, u):  # pragma: no cover - compiled
-    """Output of every model at instant k into ``acc`` and the history ring."""
-    w, nm = a_t.shape
-    uk = u[k]
-    for i in range(nm):
-        acc[i] = b_t[0, i] * uk
-    for lag in range(1, w):
-        uj = u[k - lag]
-        row = ring[(k - lag) & mask]
-        for i in range(nm):
-            acc[i] += b_t[lag, i] * uj - a_t[lag, i] * row[i]
-    ring[k & mask, :] = acc
-
-
-def _ring(a_t: np.ndarray) -> tuple[np.ndarray, int]:
-    """History ring of the outputs (a power of two > L rows) and its index mask."""
-    w, nm = a_t.shape
-    size = 1 << max(w - 1, 1).bit_length()
-    return np.zeros((size, nm)), size - 1
+def _from_rest(x: np.ndarray, lags: int) -> np.ndarray:
+    """``x`` behind ``lags`` zeros: the samples before the record of a system at rest."""
+    return np.concatenate((np.zeros(lags), x))
 
 
 @numba.njit(cache=True, fastmath=_FAST)
-def _free_run_sse(a_t, b_t, u, y, k0, ring, mask):  # pragma: no cover - compiled
-    nm = a_t.shape[1]
-    acc = np.empty(nm)
-    sse = np.zeros(nm)
-    for k in range(k0, u.size):
-        _advance(acc, a_t, b_t, ring, mask, k, u)
-        yk = y[k]
+def _input_terms(out, b, u, start):  # pragma: no cover - compiled
+    """out[t] = B u(k) = sum_lag b[lag] u(k - lag) at the instants k = start + t.
+
+    Needs start >= L. Loops over t on contiguous arrays: vectorised. Zero
+    coefficients (the padding and the delay) are skipped.
+    """
+    out[:] = 0.0
+    for lag in range(b.size):
+        if b[lag] != 0.0:
+            ul = u[start - lag :]
+            for t in range(out.size):
+                out[t] += b[lag] * ul[t]
+
+
+@numba.njit(cache=True, fastmath=_FAST)
+def _equation_errors(out, a, b, u, y, start):  # pragma: no cover - compiled
+    """out[t] = A y(k) - B u(k) = y(k) - yhat(k|k-1) at the instants k = start + t.
+
+    As :func:`_input_terms`, both polynomials in one pass over the block.
+    """
+    out[:] = 0.0
+    for lag in range(a.size):
+        if a[lag] != 0.0 or b[lag] != 0.0:
+            yl = y[start - lag :]
+            ul = u[start - lag :]
+            for t in range(out.size):
+                out[t] += a[lag] * yl[t] - b[lag] * ul[t]
+
+
+@numba.njit(cache=True, fastmath=_FAST)
+def _all_pole(a_rev, order, x, x0, out, hist, nb):  # pragma: no cover - compiled
+    """out[i, hist + t] = x[i, x0 + t] - sum_l a_l out[i, hist + t - l], t < nb: x / A.
+
+    ``out[i, :hist]`` holds model i's previous outputs; ``a_rev[i, :order[i]]``
+    is its a_m .. a_1 (the oldest lag first). The models are interleaved, so
+    that their recursions overlap. ``x`` may be ``out`` itself (x0 = hist).
+    """
+    for t in range(nb):
+        for i in range(out.shape[0]):
+            m = order[i]
+            coef = a_rev[i, :m]
+            past = out[i, hist + t - m : hist + t]
+            s = x[i, x0 + t]
+            for j in range(m):
+                s -= coef[j] * past[j]
+            out[i, hist + t] = s
+
+
+@numba.njit(cache=True, fastmath=_FAST)
+def _keep_last(buf, hist, nb):  # pragma: no cover - compiled
+    """Move columns nb .. nb + hist - 1 of ``buf`` to its front (the next block's history)."""
+    for i in range(buf.shape[0]):
+        for t in range(hist):
+            buf[i, t] = buf[i, nb + t]
+
+
+def _recursions(a_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each model's order (its last nonzero a_i) and its a_m .. a_1 as a row, zero-padded."""
+    w, nm = a_t.shape
+    nonzero = a_t[1:] != 0.0
+    order = np.where(nonzero.any(axis=0), w - 1 - np.argmax(nonzero[::-1], axis=0), 0)
+    a_rev = np.zeros((nm, w - 1))
+    for i, m in enumerate(order):
+        a_rev[i, :m] = a_t[m:0:-1, i]
+    return a_rev, order
+
+
+@numba.njit(cache=True, fastmath=_FAST)
+def _lag_products(row, max_lag, nb, sums):  # pragma: no cover - compiled
+    """sums[l] += sum_t e(t) e(t - l), l = 0..max_lag, over the ``nb`` new errors.
+
+    ``row`` holds the previous ``max_lag`` errors, then the new ones.
+    """
+    cur = row[max_lag : max_lag + nb]
+    for lag in range(max_lag + 1):
+        past = row[max_lag - lag : max_lag - lag + nb]
+        s = 0.0
+        for t in range(nb):
+            s += cur[t] * past[t]
+        sums[lag] += s
+
+
+@numba.njit(cache=True, fastmath=_FAST)
+def _error_sums(a_t, b_t, a_rev, order, u, y, k0, e_buf, r_buf, lag_sums, sse):  # pragma: no cover
+    """One record into the sums; ``e_buf``/``r_buf`` hold the previous errors (see error_sums)."""
+    nm, width = e_buf.shape
+    max_lag = lag_sums.shape[1] - 1
+    hist = a_t.shape[0] - 1
+    for start in range(k0, u.size, width - max_lag):
+        nb = min(width - max_lag, u.size - start)
         for i in range(nm):
-            e = yk - acc[i]
-            sse[i] += e * e
-    return sse
+            _equation_errors(e_buf[i, max_lag : max_lag + nb], a_t[:, i], b_t[:, i], u, y, start)
+            _lag_products(e_buf[i], max_lag, nb, lag_sums[i])
+        _all_pole(a_rev, order, e_buf, max_lag, r_buf, hist, nb)
+        for i in range(nm):
+            r = r_buf[i, hist : hist + nb]
+            s = 0.0
+            for t in range(nb):
+                s += r[t] * r[t]
+            sse[i] += s
+        _keep_last(e_buf, max_lag, nb)
+        _keep_last(r_buf, hist, nb)
+
+
+class ErrorSums(NamedTuple):
+    """The sums over a record of every model's errors (see :func:`error_sums`).
+
+    Attributes
+    ----------
+    lag_sums : ndarray, shape (n_models, max_lag + 1)
+        sum_k e_i(k) e_i(k - l) of the equation error at lags l = 0..max_lag:
+        the sum of squares, then (divided by it) the normalised autocorrelation.
+    response_sse : ndarray, shape (n_models,)
+        sum_k (y(k) - yhat_i(k))^2 with yhat_i model i driven by the input alone
+        (inf where the response overflows).
+    """
+
+    lag_sums: np.ndarray
+    response_sse: np.ndarray
+
+
+def error_sums(
+    a_t: np.ndarray,
+    b_t: np.ndarray,
+    records: Iterable[tuple[np.ndarray, np.ndarray]],
+    k0: int,
+    max_lag: int,
+) -> ErrorSums:
+    """Equation and response errors of several models over the instants k >= k0, in one pass.
+
+    Model i's equation error is e_i(k) = y(k) - yhat_i(k|k-1) = A_i y(k) - B_i u(k).
+    The response error restarts with each record; for the lag sums the
+    records' equation errors are taken one after another, as one sequence.
+
+    Parameters
+    ----------
+    a_t, b_t : ndarray, shape (L + 1, n_models)
+        Model i's A and B (lag order, zero-padded) in column i.
+    records : iterable of (u, y)
+        Input and output of each record (experiment).
+    k0 : int
+        First instant of each record in the sums. Before it the free-run output
+        is the measured one, which needs k0 >= L; k0 = 0 means the system at
+        rest before each record (samples before it zero).
+    max_lag : int
+        Largest lag of the lag sums.
+
+    Returns
+    -------
+    ErrorSums
+    """
+    hist = a_t.shape[0] - 1
+    a_rev, order = _recursions(a_t)
+    e_buf = np.zeros((a_t.shape[1], max_lag + BLOCK))
+    r_buf = np.empty((a_t.shape[1], hist + BLOCK))
+    lag_sums = np.zeros((a_t.shape[1], max_lag + 1))
+    r_sse = np.zeros(a_t.shape[1])
+    for u, y in records:
+        start = k0
+        if k0 == 0:
+            u, y, start = _from_rest(u, hist), _from_rest(y, hist), hist
+        u, y = np.ascontiguousarray(u), np.ascontiguousarray(y)
+        r_buf[:, :hist] = 0.0  # r = y - yhat = 0 before k0: the free run starts from y
+        _error_sums(a_t, b_t, a_rev, order, u, y, start, e_buf, r_buf, lag_sums, r_sse)
+    return ErrorSums(lag_sums, np.where(np.isfinite(r_sse), r_sse, np.inf))
 
 
 def free_run_sse(
@@ -153,16 +306,7 @@ def free_run_sse(
     the simulated output is the measured one, which needs k0 >= L; k0 = 0 means
     the system at rest before the record. inf for a model whose response overflows.
     """
-    w = a_t.shape[0]
-    ring, mask = _ring(a_t)
-    if k0 == 0:
-        pad = np.zeros(w - 1)
-        u, y, k0 = np.concatenate((pad, u)), np.concatenate((pad, y)), w - 1
-    else:
-        for lag in range(1, w):
-            ring[(k0 - lag) & mask, :] = y[k0 - lag]
-    sse = _free_run_sse(a_t, b_t, np.ascontiguousarray(u), np.ascontiguousarray(y), k0, ring, mask)
-    return np.where(np.isfinite(sse), sse, np.inf)
+    return error_sums(a_t, b_t, [(u, y)], k0, 0).response_sse
 
 
 #: The step responses have settled when every increment stays below this
@@ -171,31 +315,36 @@ SETTLED_TOL = 1e-12
 
 
 @numba.njit(cache=True, fastmath=_FAST)
-def _step_changes(a_t, b_t, u, ring, mask):  # pragma: no cover - compiled
-    w, nm = a_t.shape
-    acc = np.empty(nm)
+def _step_changes(b_t, a_rev, order, u, buf):  # pragma: no cover - compiled
+    hist = b_t.shape[0] - 1
+    nm, width = buf.shape
     last = np.zeros(nm)
     change = np.zeros(nm)
     peak = np.zeros(nm)
     quiet = 0
-    for k in range(w - 1, u.size):
-        _advance(acc, a_t, b_t, ring, mask, k, u)
-        top = 0.0
-        moved = 0.0
+    for start in range(hist, u.size, width - hist):
+        nb = min(width - hist, u.size - start)
         for i in range(nm):
-            h = abs(acc[i])
-            if not h <= peak[i]:  # also catches nan
-                peak[i] = h
-            top = max(top, peak[i])
-            moved = max(moved, abs(acc[i] - last[i]))
-            last[i] = acc[i]
-        for i in range(1, nm):
-            d = abs(acc[i] - acc[i - 1])
-            if not d <= change[i]:
-                change[i] = d
-        quiet = quiet + 1 if moved <= SETTLED_TOL * top else 0
-        if quiet > w:
-            break
+            _input_terms(buf[i, hist : hist + nb], b_t[:, i], u, start)
+        _all_pole(a_rev, order, buf, hist, buf, hist, nb)
+        for t in range(hist, hist + nb):
+            top = 0.0
+            moved = 0.0
+            for i in range(nm):
+                h = buf[i, t]
+                if not abs(h) <= peak[i]:  # also catches nan
+                    peak[i] = abs(h)
+                top = max(top, peak[i])
+                moved = max(moved, abs(h - last[i]))
+                last[i] = h
+            for i in range(1, nm):
+                d = abs(buf[i, t] - buf[i - 1, t])
+                if not d <= change[i]:
+                    change[i] = d
+            quiet = quiet + 1 if moved <= SETTLED_TOL * top else 0
+            if quiet > hist + 1:
+                return change, peak
+        _keep_last(buf, hist, nb)
     return change, peak
 
 
@@ -206,10 +355,10 @@ def step_changes(a_t: np.ndarray, b_t: np.ndarray, n: int) -> np.ndarray:
     where a response overflows. The run stops early once every response has
     settled (increments below SETTLED_TOL of the peak for L + 1 samples).
     """
-    w = a_t.shape[0]
-    ring, mask = _ring(a_t)
-    step = np.concatenate((np.zeros(w - 1), np.ones(n)))
-    change, peak = _step_changes(a_t, b_t, step, ring, mask)
+    hist = a_t.shape[0] - 1
+    a_rev, order = _recursions(a_t)
+    buf = np.zeros((a_t.shape[1], hist + BLOCK))
+    change, peak = _step_changes(b_t, a_rev, order, _from_rest(np.ones(n), hist), buf)
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = change / peak
     rel[~np.isfinite(rel) | ~np.isfinite(peak)] = np.inf

@@ -1,8 +1,10 @@
 """Order selection: fit every order on the same rows, tabulate the order tests, recommend.
 
 One factorisation of the largest order's regressor serves every order (see
-:mod:`feeddrive.ident.arx`); one free run of all models side by side gives the
-response errors, another their step responses. With ``method`` other than
+:mod:`feeddrive.ident.arx`); one pass over the record with all models side by
+side gives their equation errors' autocorrelation (the whiteness test) and
+their response errors, a free run their step responses
+(:func:`feeddrive.ident.criteria.error_sums`). With ``method`` other than
 ``"ls"`` each order is fitted by that estimator (IV, ARMAX, output error) on
 the same rows, and the information criteria and the whiteness test use its
 prediction error (for ARMAX (A y - B u)/C, for output error the response
@@ -34,7 +36,7 @@ from feeddrive.ident.oe import OutputError
 from feeddrive.ident.recommend import RecommendationRule, Verdict, compute_verdicts, recommend
 from feeddrive.ident.regressor import Initial, Layout, check_initial, n_params
 from feeddrive.ident.summary import html_table, scan_cells, text_table
-from feeddrive.validate.residuals import ResidualAnalysis
+from feeddrive.validate.residuals import autocorrelation, ljung_box, whiteness_limit
 
 __all__ = ["METHODS", "Method", "OrderScan", "order_scan"]
 
@@ -278,9 +280,75 @@ _JSON_STATS = (
 )
 
 
-def _equation_error(model: PulseTransferFunction, parts: list[IOData], k0: int) -> np.ndarray:
-    """y - predict over the rows k >= k0 of each experiment, experiments one after another."""
-    return np.concatenate([(part.y - model.predict(part))[k0:] for part in parts])
+def _max_lag(n_rows: int) -> int:
+    """Largest lag of the whiteness test: WHITENESS_LAGS, at most a quarter of the rows."""
+    return max(1, min(WHITENESS_LAGS, n_rows // 4))
+
+
+@dataclass(frozen=True, eq=False)
+class _Fit:
+    """One order of a scan: its model, its row of statistics, its noise polynomial C (ARMAX)."""
+
+    model: PulseTransferFunction
+    stats: dict[str, float]
+    noise: np.ndarray | None = None
+
+
+def _fit_order(
+    data: IOData, fac: Factorization, m: int, d: int, initial: Initial, method: Method, hi: int
+) -> _Fit:
+    """Fit order ``m`` on the scan's rows; the factorisation gives its regressor's statistics."""
+    p = n_params(m, d)
+    theta, rank = fac.solve(p)
+    sv = fac.singular_values(p)
+    stats = {
+        "n_params": p,
+        "rank": rank,
+        "log_det": criteria.log_determinant(sv),
+        "cond": criteria.condition_number(sv),
+    }
+    estimator = METHODS[method]
+    if estimator is None:
+        model = PulseTransferFunction(*fac.layout.polynomials(theta, m), d, dt=data.dt)
+        rss = fac.rss(p)
+        return _Fit(model, {**stats, "rss": rss, "pe_sse": rss})
+    # one experiment only (the estimators check it)
+    # the same rows for every order: with "skip", order m starts where order hi does
+    rows_m = data if initial == "zero" else data[hi - m :]
+    est = estimator(order=m, delay=d, initial=initial).fit(rows_m)
+    resid = est.resid_[-fac.n_rows :]  # the method's prediction error
+    stats.update(
+        n_params=est.n_params_,
+        rank=getattr(est, "rank_", rank),
+        pe_sse=float(resid @ resid),
+        whiteness=ljung_box(autocorrelation(resid, _max_lag(fac.n_rows)), resid.size),
+    )
+    return _Fit(est.model_, stats, est.c_ if isinstance(est, ARMAX) else None)
+
+
+def _side_by_side(models: list[PulseTransferFunction], width: int) -> tuple[np.ndarray, np.ndarray]:
+    """The models' a and b as the columns of two (width, n_models) arrays, zero-padded."""
+    a_t = np.zeros((width, len(models)))
+    b_t = np.zeros((width, len(models)))
+    for i, g in enumerate(models):
+        a_t[: g.a.size, i] = g.a
+        b_t[: g.b.size, i] = g.b
+    return a_t, b_t
+
+
+def _normalised(lag_sums: np.ndarray) -> np.ndarray:
+    """Lag sums (lag 0 first, one row per model) over the sum of squares: lags 1, 2, ...
+
+    Zero for an error without energy.
+    """
+    energy = lag_sums[:, :1]
+    out = np.zeros_like(lag_sums[:, 1:])
+    return np.divide(lag_sums[:, 1:], energy, out=out, where=energy > 0.0)
+
+
+def _experiments(data: IOData) -> list[IOData]:
+    """The record's experiments (the record itself if it holds one: no copy)."""
+    return data.experiments() if data.segments else [data]
 
 
 def order_scan(
@@ -324,70 +392,36 @@ def order_scan(
     lo, hi = orders[0], orders[-1]
     d = resolve_delay(data, delay, hi, initial, max_delay=lo)
     Layout.arx(lo, d)  # checks the delay against the lowest order
-    layout = Layout.arx(hi, d)
-    fac = Factorization.of(data, layout, initial)
-    models: dict[int, PulseTransferFunction] = {}
-    noise: dict[int, np.ndarray] = {}
-    rows = []
-    max_lag = max(1, min(WHITENESS_LAGS, fac.n_rows // 4))
-    parts = [part for part in data.experiments() if len(part) > fac.k0]
-    u_rows = np.concatenate([part.u[fac.k0 :] for part in parts])
-    for m in orders:
-        p = n_params(m, d)
-        theta, rank = fac.solve(p)
-        sv = fac.singular_values(p)
-        estimator = METHODS[method]
-        if estimator is None:
-            models[m] = PulseTransferFunction(*layout.polynomials(theta, m), d, dt=data.dt)
-            rss = pe_sse = fac.rss(p)
-            resid = _equation_error(models[m], parts, fac.k0)
-        else:  # one experiment only (the estimators check it)
-            # the same rows for every order: with "skip", order m starts where order hi does
-            rows_m = data if initial == "zero" else data[hi - m :]
-            est = estimator(order=m, delay=d, initial=initial).fit(rows_m)
-            models[m] = est.model_
-            resid = est.resid_[-fac.n_rows :]
-            eq = _equation_error(est.model_, parts, fac.k0)
-            rss, pe_sse, p = float(eq @ eq), float(resid @ resid), est.n_params_
-            rank = getattr(est, "rank_", rank)
-            if isinstance(est, ARMAX):
-                noise[m] = est.c_
-        white = ResidualAnalysis(resid, u_rows, data.dt, max_lag, WHITENESS_CONFIDENCE)
-        rows.append(
-            {
-                "n_params": p,
-                "rank": rank,
-                "rss": rss,
-                "pe_sse": pe_sse,
-                "log_det": criteria.log_determinant(sv),
-                "cond": criteria.condition_number(sv),
-                "whiteness": white.whiteness_statistic,
-                "white": white.white,
-            }
-        )
-    a_t = np.zeros((hi + 1, len(orders)))
-    b_t = np.zeros((hi + 1, len(orders)))
-    for i, m in enumerate(orders):
-        a_t[: m + 1, i] = models[m].a
-        b_t[: m + 1, i] = models[m].b
-    stats = pd.DataFrame(rows)
-    stats["response_sse"] = sum(
-        criteria.free_run_sse(a_t, b_t, part.u, part.y, fac.k0)
-        for part in parts
-    )
+    fac = Factorization.of(data, Layout.arx(hi, d), initial)
+    fits = [_fit_order(data, fac, m, d, initial, method, hi) for m in orders]
+    parts = [part for part in _experiments(data) if len(part) > fac.k0]
+    a_t, b_t = _side_by_side([fit.model for fit in fits], hi + 1)
+    # every model's equation error (its sum of squares, autocorrelation) and response error
+    max_lag = _max_lag(fac.n_rows)
+    records = [(part.u, part.y) for part in parts]
+    sums = criteria.error_sums(a_t, b_t, records, fac.k0, max_lag)
+    stats = pd.DataFrame([fit.stats for fit in fits])
+    if METHODS[method] is None:  # the prediction error is the equation error
+        stats["whiteness"] = [ljung_box(r, fac.n_rows) for r in _normalised(sums.lag_sums)]
+    else:
+        stats["rss"] = sums.lag_sums[:, 0]
+    stats["white"] = stats["whiteness"] <= whiteness_limit(max_lag, WHITENESS_CONFIDENCE)
+    stats["response_sse"] = sums.response_sse
     stats["step_change"] = criteria.step_changes(a_t, b_t, fac.n_rows)
-    y_rows = np.concatenate([part.y[fac.k0 :] for part in parts])
+    y_power = sum(float(part.y[fac.k0 :] @ part.y[fac.k0 :]) for part in parts)
     return OrderScan(
         data=data,
         orders=orders,
         delay=d,
         delay_estimated=isinstance(delay, str),
         initial=initial,
-        models=MappingProxyType(models),
+        models=MappingProxyType({m: fit.model for m, fit in zip(orders, fits, strict=True)}),
         n_rows=fac.n_rows,
-        output_power=float(y_rows @ y_rows) / fac.n_rows,
+        output_power=y_power / fac.n_rows,
         _stats=stats,
         rule=rule or RecommendationRule(),
         method=method,
-        noise=MappingProxyType(noise),
+        noise=MappingProxyType(
+            {m: fit.noise for m, fit in zip(orders, fits, strict=True) if fit.noise is not None}
+        ),
     )

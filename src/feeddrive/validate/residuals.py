@@ -21,7 +21,13 @@ from scipy import linalg, stats
 from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.validate.compare import check_same_dt
 
-__all__ = ["ResidualAnalysis", "residual_analysis"]
+__all__ = [
+    "ResidualAnalysis",
+    "residual_analysis",
+    "autocorrelation",
+    "ljung_box",
+    "whiteness_limit",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -52,6 +58,31 @@ def _correlation(
     return lags, r
 
 
+def autocorrelation(e: FloatArray, max_lag: int) -> FloatArray:
+    """Normalised autocorrelation ``sum_k e[k + l] e[k] / sum_k e[k]^2``, lags ``1..max_lag``.
+
+    Zero where ``e`` has no energy.
+    """
+    return _correlation(e, e, max_lag, first_lag=1)[1]
+
+
+def ljung_box(r: FloatArray, n: int) -> float:
+    """Ljung-Box ``Q = N (N + 2) sum_l r(l)^2 / (N - l)`` of ``r`` at lags ``1..len(r)``.
+
+    ``r`` is the normalised autocorrelation of ``n`` samples.
+    """
+    lags = np.arange(1, len(r) + 1, dtype=np.intp)
+    return float(n * (n + 2) * np.sum(r**2 / (n - lags)))
+
+
+def whiteness_limit(max_lag: int, confidence: float) -> float:
+    """The ``confidence`` quantile of chi-squared with ``max_lag`` degrees of freedom.
+
+    The limit of :func:`ljung_box` over ``max_lag`` lags for a white sequence.
+    """
+    return float(stats.chi2.ppf(confidence, max_lag))
+
+
 @dataclass(frozen=True, eq=False)
 class ResidualAnalysis:
     """Whiteness and input-independence of a model's equation error.
@@ -80,19 +111,15 @@ class ResidualAnalysis:
     max_lag: int
     confidence: float
 
-    @cached_property
-    def _auto(self) -> tuple[NDArray[np.intp], FloatArray]:
-        return _correlation(self.e, self.e, self.max_lag, first_lag=1)
-
     @property
     def auto_lags(self) -> NDArray[np.intp]:
         """Lags ``1..max_lag`` of :attr:`autocorrelation` [samples]."""
-        return self._auto[0]
+        return np.arange(1, self.max_lag + 1, dtype=np.intp)
 
-    @property
+    @cached_property
     def autocorrelation(self) -> FloatArray:
         """Normalised autocorrelation of the equation error at :attr:`auto_lags`."""
-        return self._auto[1]
+        return autocorrelation(self.e, self.max_lag)
 
     @cached_property
     def _cross(self) -> tuple[NDArray[np.intp], FloatArray]:
@@ -130,14 +157,12 @@ class ResidualAnalysis:
     @cached_property
     def whiteness_statistic(self) -> float:
         """Ljung-Box ``Q = N (N + 2) sum_l r_e(l)^2 / (N - l)`` over lags ``1..max_lag``."""
-        n = self.n
-        r = self.autocorrelation
-        return float(n * (n + 2) * np.sum(r**2 / (n - self.auto_lags)))
+        return ljung_box(self.autocorrelation, self.n)
 
     @cached_property
     def whiteness_limit(self) -> float:
         """The ``confidence`` quantile of chi-squared with ``max_lag`` degrees of freedom."""
-        return float(stats.chi2.ppf(self.confidence, self.max_lag))
+        return whiteness_limit(self.max_lag, self.confidence)
 
     @property
     def white(self) -> bool:
