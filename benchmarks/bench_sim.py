@@ -2,7 +2,7 @@
 
     python benchmarks/bench_sim.py [--repeat 5]
 
-One second of drive time with the SCR model and friction on (1 V step of
+One second of the paper preset's drive time, converter firing and friction on (1 V step of
 V_rv, then a 10230 N load step), on one core (BLAS pinned to one thread).
 The compiled integrator is timed against ``feeddrive.sim.reference`` (the same
 equations under scipy's solve_ivp with located events), in the fastest

@@ -1,14 +1,18 @@
 """Calibrate the paper preset: fit drive parameters so that the paper's two
 experiments, identified by equation-error least squares exactly as in the
 paper (100 samples at 4 ms, initial conditions zero), give the poles of
-Tables 1 and 2.
+Tables 1 and 2, the size and pattern of its order tests and, as far as the
+drive allows, its pulse validations (Figures 3 and 4).
 
 This is the "quick least-squares check" of the simulator issue: its own small
 LS fit (numpy.linalg.lstsq on the column-scaled regressor), independent of
-feeddrive.ident. Run it to reproduce the numbers in docs/simulator.md:
+feeddrive.ident. The cost also demands a velocity loop that is stable with
+the converter's mean and largest dead time (4.2 and 8.3 ms, Pade) and keeps
+the hardware plausible. Run it to reproduce the numbers in docs/simulator.md:
 
     python scripts/calibrate_paper_preset.py                # evaluate the preset
     python scripts/calibrate_paper_preset.py --search 600   # search from it for 10 minutes
+    python scripts/calibrate_paper_preset.py --amplifier scr --start scr   # the SCR axis
 """
 
 from __future__ import annotations
@@ -19,15 +23,26 @@ import time
 
 import numpy as np
 from scipy import optimize
+from scipy.signal import lfilter
 
 from feeddrive import signals
 from feeddrive.ident.criteria import a_tilde
 from feeddrive.paper import TABLE1, TABLE2, printed_roots
-from feeddrive.sim import DriveParams, FeedDrive
-from feeddrive.sim.presets import PAPER_SPEED_PER_VOLT, ktac_for_speed, paper_params
+from feeddrive.sim import DriveParams, FeedDrive, linearize
+from feeddrive.sim.presets import (
+    PAPER_AMPLIFIER,
+    PAPER_SPEED_PER_VOLT,
+    ktac_for_speed,
+    paper_params,
+    scr_axis_params,
+)
+from feeddrive.validate.compare import turning_points
 
 T1 = printed_roots(TABLE1, 3)[0]  # the paper's order-3 poles of Table 1
 T2 = printed_roots(TABLE2, 4)[0]  # the paper's order-4 poles of Table 2
+EQ1_PAPER = 3.449e-3  # the paper's Table 1 order-3 equation error [(cm/s)^2]
+PULSES = {"rect": signals.rect(1.0, 0.016), "tri": signals.tri(0.5, 0.100)}
+REST_DRIFT = 5e-6  # largest slide travel at rest with zero command over the 0.4 s [m]
 
 
 def ls_fit(u: np.ndarray, y: np.ndarray, m: int, d: int) -> tuple[np.ndarray, np.ndarray, float]:
@@ -59,12 +74,32 @@ def _a_tilde(a: np.ndarray, b: np.ndarray, d: int) -> float:
     return a_tilde(a, np.concatenate([np.zeros(d), b]))
 
 
-def experiments(params: DriveParams, line_phase: float = 0.0) -> dict[str, object]:
+def pulse_error(y: np.ndarray, y_model: np.ndarray) -> tuple[float, int]:
+    """RMS error relative to the RMS signal, and sign disagreements at the turning points
+    (both beyond 1 % of the peak), as :func:`feeddrive.validate.compare` counts them."""
+    rel = float(np.sqrt(np.mean((y - y_model) ** 2) / np.mean(y**2)))
+    band = 0.01 * np.max(np.abs(y))
+    k = turning_points(y)
+    s, s_model = (np.where(np.abs(v[k]) > band, np.sign(v[k]), 0.0) for v in (y, y_model))
+    return rel, int(np.count_nonzero(s * s_model < 0))
+
+
+def loop_real_part(params: DriveParams, delay: float) -> float:
+    """Largest real part of the linearized velocity loop's poles with a Pade model of an
+    amplifier dead time ``delay`` [s] (the integrator of the position is left out) [1/s]."""
+    s = linearize(params, delay=delay).poles()
+    return float(np.max(s[np.abs(s) > 1e-6].real))
+
+
+def experiments(
+    params: DriveParams, line_phase: float = 0.0, amplifier: str = PAPER_AMPLIFIER
+) -> dict[str, object]:
     """The paper's two step tests on ``params``, identified as in the paper, and the figures
     the calibration targets: order-3 (Table 1) and order-4 (Table 2) poles against the
     paper's, the order-test patterns (error falls, the order-4 cancellation and A-tilde
-    invariance in Table 1), equation error, and hardware figures."""
-    drive = FeedDrive(params)
+    invariance in Table 1), equation error, the pulse validations of the order-3 model,
+    the loop's stability with dead time, and hardware figures."""
+    drive = FeedDrive(params, amplifier=amplifier)
     r1 = drive.simulate(vrv=signals.step(1.0), dt=0.004, samples=100, line_phase=line_phase)
     r2 = drive.simulate(fl=signals.step(10230.0), dt=0.004, samples=100, line_phase=line_phase)
     fits1 = {m: ls_fit(r1["vrv"], r1["v_p"], m, 2) for m in (2, 3, 4)}
@@ -73,7 +108,17 @@ def experiments(params: DriveParams, line_phase: float = 0.0) -> dict[str, objec
     a4, b4, _ = fits1[4]
     z4 = np.roots(b4)
     at3, at4 = _a_tilde(*fits1[3][:2], 2), _a_tilde(a4, b4, 2)
+    a3, b3, _ = fits1[3]
+    rest = drive.simulate(vrv=0.0, dt=0.004, samples=100, line_phase=line_phase)
+    pulses = {"rest_drift": float(np.max(np.abs(rest["x_p"])))}
+    for name, sig in PULSES.items():
+        r = drive.simulate(vrv=sig, dt=0.004, samples=100, line_phase=line_phase)
+        y_model = lfilter(np.concatenate([[0.0, 0.0], b3]), a3, r["vrv"])
+        pulses[name], pulses[f"{name}_wrong"] = pulse_error(r["v_p"], y_model)
     return {
+        **pulses,
+        "re_4ms": loop_real_part(params, 1 / 240),
+        "re_8ms": loop_real_part(params, 1 / 120),
         "poles1": p1,
         "poles2": p2,
         "d1": match(p1, T1),
@@ -92,8 +137,8 @@ def experiments(params: DriveParams, line_phase: float = 0.0) -> dict[str, objec
     }
 
 
-def report(params: DriveParams) -> None:
-    r = experiments(params)
+def report(params: DriveParams, amplifier: str = PAPER_AMPLIFIER) -> None:
+    r = experiments(params, amplifier=amplifier)
     np.set_printoptions(precision=4, suppress=True)
     print("Table 1 order 3 poles:", np.sort_complex(r["poles1"]), "dist", r["d1"])
     print("Table 2 order 4 poles:", np.sort_complex(r["poles2"]), "dist", r["d2"])
@@ -108,7 +153,15 @@ def report(params: DriveParams) -> None:
         f"peak current T1 {r['imax1']:.1f} A, T2 {r['imax2']:.1f} A; peak v_a {r['vmax1']:.0f} V; "
         f"current ripple (std, 0.2-0.4 s) {r['ripple1']:.1f} A"
     )
-    rec = FeedDrive(params).simulate(vrv=signals.step(1.0), dt=0.004, duration=4.0)
+    print(
+        f"pulses: rect {100 * r['rect']:.0f} % ({r['rect_wrong']} sign errors), tri "
+        f"{100 * r['tri']:.0f} % ({r['tri_wrong']}); loop with 4.2 / 8.3 ms dead time: "
+        f"real part {r['re_4ms']:.2f} / {r['re_8ms']:.2f} 1/s; slide travel at rest "
+        f"{1e6 * r['rest_drift']:.1f} um"
+    )
+    rec = FeedDrive(params, amplifier=amplifier).simulate(
+        vrv=signals.step(1.0), dt=0.004, duration=4.0
+    )
     v = np.mean(rec["v_p"][-250:]) * 60
     print(f"steady velocity at 1 V: {v:.4f} m/min (paper 2.65)")
 
@@ -124,18 +177,20 @@ BOUNDS = {
     "tau2": (1.4, 2.8),
     "tau3": (0.014, 0.055),
     "tau4": (0.001, 0.006),
-    "La": (0.005, 0.03),
+    "La": (0.005, 0.08),
     "Kt": (0.4, 1.5),
+    "c1": (0.5, 3e4),
     "c2": (0.5, 3e4),
-    "Fc": (150.0, 400.0),
-    "R": (0.2, 1.0),
+    "Fc": (50.0, 400.0),
+    "R": (0.2, 1.2),
+    "line_voltage": (100.0, 340.0),
 }
 
 
 def build(z: np.ndarray) -> DriveParams:
     """Drive parameters from log-values of :data:`BOUNDS`' names; Ktac sets 2.65 m/min per V."""
     v = dict(zip(BOUNDS, np.exp(z), strict=True))
-    base = DriveParams(line_voltage=325.0)
+    base = DriveParams(line_voltage=v.pop("line_voltage"))
     v["M1"] = v.pop("J") / base.alpha_r**2
     v["Kb"], v["Fs"] = v["Kt"], v["Fc"]
     p = base.replace(**v)
@@ -146,38 +201,44 @@ def _hinge(d: np.ndarray, tol: float) -> float:
     return float(np.sum(np.maximum(0.0, d / tol - 0.6) ** 2))
 
 
-def cost(z: np.ndarray) -> float:
+def cost(z: np.ndarray, amplifier: str = PAPER_AMPLIFIER) -> float:
     """Distance from the paper: pole targets (0.02 resonance, 0.08 real pole, 0.03 Table 2),
-    equation error within 2.5x, the order-test patterns, and hardware limits."""
+    equation error within 2x, the order-test patterns, the pulses (RMS error 15 %, no sign
+    errors), a loop stable with dead time (real part below -0.5 1/s), a slide that stays
+    within :data:`REST_DRIFT` at rest, hardware limits."""
     try:
-        r = experiments(build(z))
+        r = experiments(build(z), amplifier=amplifier)
     except Exception:  # an unusable corner of the box (e.g. an unstable loop)
         return 1e3
     d1, d2 = r["d1"], r["d2"]
     c = _hinge(d1[1:], 0.02) + _hinge(d1[:1], 0.08) + _hinge(d2, 0.03)
-    c += 0.3 * max(0.0, abs(np.log(max(r["eq1_cm2"], 1e-12) / 3.449e-3)) - np.log(2.5)) ** 2
-    c += max(0.0, r["imax1"] / 300 - 1) ** 2 + max(0.0, r["ripple1"] / 20 - 1) ** 2
+    c += max(0.0, abs(np.log(max(r["eq1_cm2"], 1e-12) / EQ1_PAPER)) - np.log(2.0)) ** 2
+    c += 10 * max(0.0, r["imax1"] / 280 - 1) ** 2
     c += 0.01 * (np.sum(d1**2) / 0.02**2 + np.sum(d2**2) / 0.03**2) / 7
     c += max(0.0, np.log(4.0 / max(r["fall2_34"], 1e-9))) ** 2
-    c += 0.3 * max(0.0, np.log(r["cancel1_4"] / 0.05)) ** 2
-    c += 0.3 * max(0.0, np.log(r["atilde_change1"] / 0.008)) ** 2
-    c += max(0.0, np.log(3.0 * max(r["fall1_34"], 1e-9) / max(r["fall1_23"], 1e-9))) ** 2
-    return c
+    c += max(0.0, np.log(r["cancel1_4"] / 0.03)) ** 2
+    c += max(0.0, np.log(r["atilde_change1"] / 0.006)) ** 2
+    c += max(0.0, np.log(1.5 * max(r["fall1_34"], 1e-9) / max(r["fall1_23"], 1e-9))) ** 2
+    for name in PULSES:
+        c += max(0.0, np.log(r[name] / 0.15)) ** 2 + 0.3 * r[f"{name}_wrong"]
+    c += max(0.0, np.log(r["rest_drift"] / REST_DRIFT)) ** 2
+    c += 10 * (max(0.0, r["re_4ms"] + 0.5) ** 2 + max(0.0, r["re_8ms"] + 0.5) ** 2)
+    c = float(c)
+    return c if np.isfinite(c) else 1e3
 
 
-def search(seconds: float, seed: int) -> DriveParams:
-    """Differential evolution over :data:`BOUNDS`, starting from the preset, for ``seconds``."""
+def search(seconds: float, seed: int, start: DriveParams, amplifier: str) -> DriveParams:
+    """Differential evolution over :data:`BOUNDS`, starting from ``start``, for ``seconds``."""
     lo, hi = (np.log([b[i] for b in BOUNDS.values()]) for i in (0, 1))
-    p0 = paper_params()
-    start = {"J": p0.J, **{k: getattr(p0, k) for k in BOUNDS if k != "J"}}
-    x0 = np.clip(np.log([start[k] for k in BOUNDS]), lo + 1e-9, hi - 1e-9)
+    x0 = np.clip(np.log([getattr(start, k) for k in BOUNDS]), lo + 1e-9, hi - 1e-9)
     t0 = time.time()
     res = optimize.differential_evolution(
         cost,
         list(zip(lo, hi, strict=True)),
+        args=(amplifier,),
         seed=seed,
         maxiter=10_000,
-        popsize=12,
+        popsize=10,
         tol=0,
         polish=False,
         init="sobol",
@@ -186,13 +247,12 @@ def search(seconds: float, seed: int) -> DriveParams:
         recombination=0.7,
         callback=lambda xk, convergence=None: time.time() - t0 > seconds,
     )
-    best = build(res.x)
     print(
         "cost",
         res.fun,
         json.dumps({k: float(v) for k, v in zip(BOUNDS, np.exp(res.x), strict=True)}),
     )
-    return best
+    return build(res.x)
 
 
 if __name__ == "__main__":
@@ -204,8 +264,15 @@ if __name__ == "__main__":
         type=float,
         metavar="SECONDS",
         default=0.0,
-        help="search for this long (the preset was found in about 40 min on 2 cores)",
+        help="search for this long (the preset was found in about 5 min from the SCR axis "
+        "after a 2 h study)",
     )
     ap.add_argument("--seed", type=int, default=93)
+    ap.add_argument("--amplifier", choices=("ccm", "scr", "ideal"), default=PAPER_AMPLIFIER)
+    ap.add_argument(
+        "--start", choices=("paper", "scr"), default="paper", help="the preset to start from"
+    )
     args = ap.parse_args()
-    report(search(args.search, args.seed) if args.search else paper_params())
+    start = paper_params() if args.start == "paper" else scr_axis_params()
+    best = search(args.search, args.seed, start, args.amplifier) if args.search else start
+    report(best, args.amplifier)

@@ -27,7 +27,7 @@ from feeddrive.fleet.daily import RecordInfo, analyse, run_daily, write_record
 from feeddrive.plot import resonance
 from feeddrive.sim import FeedDrive
 from feeddrive.sim.params import DriveParams
-from feeddrive.sim.presets import paper_params
+from feeddrive.sim.presets import scr_axis_params
 
 K_RATIOS = (1.0, 0.9, 0.81, 0.7, 0.6, 0.5)
 
@@ -47,7 +47,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--phases", type=int, default=12)
     args = parser.parse_args()
-    p = paper_params()
+    p = scr_axis_params()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         print("| K/K0 | identified [Hz] | std [Hz] | ratio | sqrt(K/K0) | linearized loop [Hz] |")

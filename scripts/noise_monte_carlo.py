@@ -67,7 +67,7 @@ BEGIN, END = "<!-- monte-carlo table: begin -->", "<!-- monte-carlo table: end -
 def drive(nonlinear: bool = False) -> FeedDrive:
     """The paper's drive, ideal amplifier, no slide friction: the linearized drive's record.
 
-    ``nonlinear=True``: the paper's drive as it is (SCR firing, stick-slip friction), where
+    ``nonlinear=True``: the paper's drive as it is (converter firing, stick-slip friction), where
     the errors mix the noise's with those of fitting a linear model to a nonlinear drive.
     """
     paper = FeedDrive.paper()
@@ -186,7 +186,7 @@ def main() -> None:
     parser.add_argument(
         "--nonlinear",
         action="store_true",
-        help="the drive with SCR and friction (its own table in --out)",
+        help="the drive with its converter and friction (its own table in --out)",
     )
     args = parser.parse_args()
     start = time.perf_counter()

@@ -16,7 +16,6 @@ from feeddrive.paper import TABLE1, TABLE2
 from feeddrive.plot import plot_response
 from feeddrive.report import inspect_page
 from feeddrive.report.reproduction import (
-    PULSES,
     RELATIVE_ERROR_LIMIT,
     Reproduction,
     pole_distance,
@@ -128,13 +127,15 @@ def test_the_response_error_is_the_order_scans(rep: Reproduction) -> None:
         assert run.validations[figure].response_error == pytest.approx(expected, rel=1e-9)
 
 
-# Known gap of the paper preset (docs/simulator.md): its velocity loop is unstable with
-# the SCR's dead time, so the drive's resonance rings, bounded by the firing, and the
-# order-3 model fitted on that step follows neither it nor the slide stopping on its
-# friction after a pulse; measured: RMS error 78 % (rect) and 82 % (tri) of the RMS signal,
-# 22 and 8 sign disagreements. strict: the mark must go the day a preset reaches the bar.
-@pytest.mark.xfail(strict=True, reason="preset: pulse RMS errors 78 % and 82 % of the signal")
-@pytest.mark.parametrize("figure", sorted(PULSES))
+# Known gap of the paper preset (docs/simulator.md, "What the preset does not reach"): after
+# the rectangular pulse the slide's friction stops it while the order-3 model, fitted on a
+# step that never reverses, keeps ringing; measured: RMS error 65 % of the RMS signal, one
+# sign disagreement in 58 turning points (the triangular pulse: 16 %, none).
+# strict: the mark must go the day a preset reaches the bar.
+RECT_GAP = pytest.mark.xfail(strict=True, reason="preset: rectangular pulse RMS error 65 %")
+
+
+@pytest.mark.parametrize("figure", [pytest.param("figure3", marks=RECT_GAP), "figure4"])
 def test_pulse_validations_of_the_third_order_model(rep: Reproduction, figure: str) -> None:
     c = rep.runs[0].validations[figure]
     assert c.relative_error <= RELATIVE_ERROR_LIMIT

@@ -17,7 +17,7 @@ from feeddrive.fleet.daily import SAMPLES, RecordInfo, analyse, read_info, run_d
 from feeddrive.fleet.generate import HEALTHY_DAYS, Fleet, first_onset_day, make_fleet
 from feeddrive.fleet.store import file_hash
 from feeddrive.fleet.wear import NUT_COMPLIANCE_SHARE, SERVICE_SIZE, WearLaw
-from feeddrive.sim.presets import paper_params
+from feeddrive.sim.presets import scr_axis_params
 from fleet_data import TINY, fleet, records, with_info
 
 
@@ -62,7 +62,7 @@ def test_record_layout_identity_and_timestamp() -> None:
     assert len(frame) == SAMPLES
     assert info.axis in path.name and info.time.date().isoformat() in path.name
     assert info.time.tzinfo is not None and info.day == 1
-    assert info.kt == paper_params().Kt
+    assert info.kt == scr_axis_params().Kt
 
 
 def test_wear_laws_formulas() -> None:
@@ -76,7 +76,7 @@ def test_wear_laws_formulas() -> None:
         assert law.crossing_day() == 32
         assert law.change(32) == pytest.approx(SERVICE_SIZE[kind], rel=1e-9)
         assert law.change(31) < SERVICE_SIZE[kind]
-    p = paper_params()
+    p = scr_axis_params()
     worn = WearLaw("friction", 0, 0.1).apply(p, 5)
     assert (worn.Fc, worn.Fs) == pytest.approx((1.5 * p.Fc, 1.5 * p.Fs))
     assert WearLaw("gain", 0, 0.01).apply(p, 10).Ktac == pytest.approx(0.9 * p.Ktac)
@@ -88,7 +88,7 @@ def test_wear_laws_formulas() -> None:
 
 def test_identified_resonance_tracks_stiffness(tmp_path) -> None:
     """The daily test's resonance follows the axial stiffness; gain and friction theirs."""
-    p = paper_params()
+    p = scr_axis_params()
     found = {}
     for name, params in {
         "new": p,
@@ -166,7 +166,7 @@ def test_timestamps_are_converted_to_utc_and_numbers_to_float(tmp_path) -> None:
     assert result["time"] == datetime(2024, 1, 6, 1, 30, tzinfo=UTC) and result["day"] == 4
     with pytest.raises(ParameterError, match="must have a UTC offset"):
         RecordInfo.nameplate(
-            paper_params(), axis="a", machine="m", timestamp=datetime(2024, 1, 1), day=0
+            scr_axis_params(), axis="a", machine="m", timestamp=datetime(2024, 1, 1), day=0
         )
 
 

@@ -11,7 +11,7 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "noise_monte_carlo.py"
-RUNS = 20
+RUNS = 40  # 20 runs let one run's outlier carry ARMAX's gain bias to 2.4 spreads
 
 
 @pytest.fixture(scope="module")
@@ -24,15 +24,21 @@ def summary():
 
 
 @pytest.mark.parametrize("color", ["white", "colored"])
-@pytest.mark.parametrize("quantity", ["damping", "gain"])
-def test_ls_bias_grows_as_the_snr_falls(summary, color, quantity):
-    bias = [abs(summary.loc[(color, snr, "LS"), f"{quantity}_bias"]) for snr in (40.0, 30.0, 20.0)]
+def test_ls_damping_bias_grows_as_the_snr_falls(summary, color):
+    bias = [abs(summary.loc[(color, snr, "LS"), "damping_bias"]) for snr in (40.0, 30.0, 20.0)]
     if color == "white":
         assert bias[0] < bias[1] < bias[2]
     else:  # low-pass noise biases LS little until 20 dB: 40 and 30 dB are close
         assert max(bias[0], bias[1]) < bias[2] / 2
-    spread = summary.loc[(color, 20.0, "LS"), f"{quantity}_spread"]
+    spread = summary.loc[(color, 20.0, "LS"), "damping_spread"]
     assert bias[2] > 3 * spread  # at 20 dB the LS bias dominates its scatter
+
+
+def test_ls_gain_bias_dominates_its_scatter_at_20_db_white_noise(summary):
+    """The gain's LS bias changes sign between 40 and 30 dB on the preset (docs/noise.md),
+    so only its size at 20 dB is a property: measured 5.6 spreads over 100 runs."""
+    row = summary.loc[("white", 20.0, "LS")]
+    assert row["gain_bias"] > 3 * row["gain_spread"]
 
 
 @pytest.mark.parametrize("method", ["IV", "ARMAX", "OE"])
@@ -42,7 +48,7 @@ def test_consistent_methods_keep_their_bias_within_their_spread(summary, method,
     for snr in (40.0, 30.0, 20.0):
         row = summary.loc[(color, snr, method)]
         # spread: std of (estimate - the run's clean reference). Worst case measured over
-        # 100 runs: ARMAX's gain at 20 dB white noise, 1.2 spreads (LS: 12 spreads)
+        # 100 runs: ARMAX's gain at 20 dB white noise, 1.33 spreads (LS: 5.6 spreads)
         assert abs(row[f"{quantity}_bias"]) <= 1.5 * row[f"{quantity}_spread"], (snr, row)
 
 

@@ -70,13 +70,9 @@ def test_table2_order4_poles(table2: OrderScan) -> None:
     assert _pole_distances(table2, TABLE2, 4).max() <= 0.03
 
 
-# Known gaps of the paper preset (docs/simulator.md, "What the preset does not reach"):
-# its velocity loop is unstable with the SCR's dead time, so the resonance keeps ringing
-# (bounded by the firing), and the 120 Hz current ripple adds to it: Table 1's order-3
-# equation error is 26x the paper's, and the order-4 model spends its extra pole pair
-# on the ringing instead of cancelling it.
-# strict: these turn into failures the day a preset reaches them, so the marks go.
-@pytest.mark.xfail(strict=True, reason="preset: order-3 equation error 26x the paper's")
+# Measured on the preset (docs/simulator.md): errors 1.38x and 1.33x the paper's; falls
+# 24x (Table 1, 2 to 3) and 14x (Table 2, 3 to 4); order-4 pole-zero distance 0.020, A-tilde
+# change 0.55 %.
 def test_table1_order3_errors_within_a_factor_3_of_the_paper(table1: OrderScan) -> None:
     ours, paper = table1.table.loc[3], printed_table(TABLE1).loc[3]
     for col in ("equation_error", "response_error"):
@@ -91,7 +87,6 @@ def test_error_drop_pattern(table1: OrderScan, table2: OrderScan) -> None:
     assert e2[3] / e2[4] >= 3
 
 
-@pytest.mark.xfail(strict=True, reason="preset: order-4 pole-zero distance 1.06, A-tilde +25%")
 def test_table1_order4_has_a_near_cancellation_and_keeps_a_tilde(table1: OrderScan) -> None:
     t = table1.table
     assert t.at[4, "pole_zero_distance"] < RULE.cancellation_distance

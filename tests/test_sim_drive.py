@@ -166,18 +166,9 @@ def test_closed_position_loop_follows_a_position_step(paper):
     assert rec["x_p"][-1] == pytest.approx(1e-3, rel=0.05)
 
 
-#: a drive retuned for the circulating-current converter (docs/simulator.md, second study)
-CCM_PARAMS = {
-    "line_voltage": 286.26, "R": 0.7719, "La": 0.011105, "Kt": 0.736057, "Kb": 0.736057,
-    "M1": 10796.5, "M2": 698.17, "K": 54630697.0, "c1": 1.8228, "c2": 3174.58,
-    "Fc": 50.595, "Fs": 50.595, "Ktac": 0.045021, "Kv": 55.7016, "tau1": 0.04254,
-    "tau2": 2.32145, "tau3": 0.026708, "tau4": 0.002009,
-}  # fmt: skip
-
-
 @pytest.fixture(scope="module")
 def ccm():
-    return FeedDrive(DriveParams(**CCM_PARAMS), amplifier="ccm")
+    return FeedDrive.paper()  # the preset's circulating-current converter
 
 
 @pytest.mark.parametrize("kind", ["vrv_step", "fl_step"])
@@ -199,23 +190,46 @@ def test_circulating_current_converter_conducts_both_ways(ccm):
     assert np.count_nonzero(scr["i_a"][scr.t > 0.02] == 0.0) > 0  # extinction in the SCR model
 
 
-def test_the_circulating_current_drive_reaches_the_tables(ccm):
-    """With the circulating-current converter, the retuned drive meets the table targets
-    that the SCR preset misses (measured: Table 1 within 0.071, Table 2 within 0.028,
-    order-3 errors 2.3x the paper's, order-4 pole-zero distance 0.026, A-tilde +0.9 %)."""
-    from feeddrive.paper import TABLE1, TABLE2, pole_distances, printed_roots, printed_table
-
-    t1, t2 = TABLE1.scan(ccm), TABLE2.scan(ccm)
-    assert (t1.recommended_order, t2.recommended_order) == (3, 4)
-    assert pole_distances(t1.models[3].poles, printed_roots(TABLE1, 3)[0]).max() < 0.08
-    assert pole_distances(t2.models[4].poles, printed_roots(TABLE2, 4)[0]).max() < 0.03
-    ours, paper = t1.table.loc[3], printed_table(TABLE1).loc[3]
-    for col in ("equation_error", "response_error"):
-        assert 1 / 3 < ours[col] / paper[col] < 3
-    assert t1.table.at[4, "pole_zero_distance"] < 0.05
-    assert abs(t1.table.at[4, "a_tilde"] / t1.table.at[3, "a_tilde"] - 1) < 0.01
-
-
 def test_unknown_amplifier_is_named():
     with pytest.raises(ParameterError, match="'scr', 'ccm', 'ideal'"):
         FeedDrive(amplifier="pwm")
+
+
+def test_a_load_present_from_the_start_breaks_the_slide_away():
+    """A constant load is a step at t = 0: the stuck slide moves at once (level-triggered
+    breakaway), in the SCR and the compiled reference alike."""
+    drive = FeedDrive.paper()
+    const = drive.simulate(fl=10230.0, dt=DT, samples=N)
+    step = drive.simulate(fl=signals.step(10230.0), dt=DT, samples=N)
+    assert const["x_p"][-1] > 1e-3
+    np.testing.assert_allclose(const["x_p"], step["x_p"], rtol=0, atol=1e-9)
+    ref = reference_simulate(drive, fl=10230.0, dt=DT, samples=N, rtol=1e-9)
+    assert np.max(np.abs(const["x_p"] - ref["x_p"])) < 1e-4 * np.max(np.abs(ref["x_p"]))
+
+
+@pytest.mark.parametrize("line_phase", [0.0, 1.0, 2.0, 4.0])
+def test_circulating_current_converter_starts_in_its_running_ripple(line_phase):
+    """At rest with zero command the converter fires at 90 deg and its current ripples
+    about zero; the simulation starts in that ripple (the converter already running), so
+    the current over the first half-cycles has zero mean and repeats every half-cycle."""
+    from feeddrive.sim.equations import initial_state
+
+    drive = FeedDrive.paper()
+    p = drive.params
+    x, mode = initial_state(tuple(p.to_array()), drive.options(line_phase))
+    half = 1.0 / (2.0 * p.line_frequency)
+    # the bridge alone (motor held: no back emf) over one half-cycle from the start state
+    t = np.linspace(0.0, half, 4001)
+    theta = line_phase + 2.0 * np.pi * p.line_frequency * t
+    psi = np.mod(theta, np.pi)
+    k = np.floor(theta / np.pi) - (psi < np.pi / 2)  # the half-cycle whose pair conducts
+    v = p.line_voltage * np.where(k % 2 == 0, 1.0, -1.0) * np.sin(theta)
+    i = np.empty_like(t)
+    i[0] = x[0]
+    for j in range(t.size - 1):  # exact step of L di/dt = v - R i with v linear in the step
+        h, a = t[j + 1] - t[j], p.R / p.La
+        v_mid = 0.5 * (v[j] + v[j + 1])
+        i[j + 1] = i[j] * np.exp(-a * h) + v_mid / p.R * (1.0 - np.exp(-a * h))
+    assert mode[0] == 1  # conducting
+    assert i[-1] == pytest.approx(i[0], abs=0.02 * np.ptp(i))  # periodic
+    assert abs(np.mean(i)) < 0.01 * np.ptp(i)  # zero mean

@@ -11,7 +11,7 @@ from feeddrive.sim import FeedDrive
 
 M_PER_MIN = 1.0 / 60.0
 
-# the simulator issue's targets (reached: 0.014, 0.071 and 0.028)
+# the simulator issue's targets (reached: 0.016, 0.073 and 0.018)
 T1_RESONANCE_TOL = 0.02
 T1_POLE_TOL = 0.08
 T2_POLE_TOL = 0.03

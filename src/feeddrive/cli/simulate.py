@@ -14,6 +14,7 @@ import typer
 from feeddrive import noise, signals
 from feeddrive.exceptions import ParameterError
 from feeddrive.sim import DEFAULT_LINE_PHASE, FeedDrive
+from feeddrive.sim.presets import PAPER_AMPLIFIER
 from feeddrive.sim.record import CONTRACT_COLUMNS, SimRecord
 
 from ._app import app
@@ -131,7 +132,11 @@ def simulate(
     f1: float = typer.Option(100.0, help="Chirp end frequency [Hz]."),
     dt: float = typer.Option(0.004, help="Sampling interval [s]."),
     samples: int = typer.Option(100, help="Number of samples (from t = 0)."),
-    amplifier: str = typer.Option("scr", help="'scr' (firing simulated) or 'ideal' (K_SCR)."),
+    amplifier: str = typer.Option(
+        PAPER_AMPLIFIER,
+        help="'ccm' (circulating-current converter, the preset's), 'scr' (circulating-current "
+        "free) or 'ideal' (K_SCR, no firing).",
+    ),
     all_columns: bool = typer.Option(False, help="Also write v_c and alpha."),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw the record into this PNG."),
     noise_snr: float | None = typer.Option(

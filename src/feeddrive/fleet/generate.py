@@ -1,8 +1,9 @@
 """The fleet generator: machines of three axes, each logging its daily test for months.
 
-:func:`make_fleet` draws the fleet from a seed: every axis is the paper's drive
-with its table mass, axial stiffness, friction and tachometer calibration
-perturbed (:data:`PERTURBATION`), and some axes wear (:mod:`feeddrive.fleet.wear`):
+:func:`make_fleet` draws the fleet from a seed: every axis is the SCR axis
+(:func:`feeddrive.sim.presets.scr_axis_params`) with its table mass, axial
+stiffness, friction and tachometer calibration perturbed (:data:`PERTURBATION`),
+and some axes wear (:mod:`feeddrive.fleet.wear`):
 about a fifth of them gradually (stiffness, friction and gain in turn, the
 service size reached 30-70 % of the remaining days after the onset), and about
 one in twenty fails fast (stiffness or friction, the service size reached 2-6
@@ -41,7 +42,7 @@ from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.fleet.daily import RecordInfo, run_daily, write_record
 from feeddrive.fleet.wear import KINDS, SERVICE_SIZE, Kind, WearLaw
 from feeddrive.sim.params import DriveParams
-from feeddrive.sim.presets import PAPER_SPEED_PER_VOLT, ktac_for_speed, paper_params
+from feeddrive.sim.presets import PAPER_SPEED_PER_VOLT, ktac_for_speed, scr_axis_params
 
 __all__ = [
     "AXES",
@@ -62,7 +63,7 @@ __all__ = [
 AXES = ("x", "y", "z")
 #: earliest onset day of wear (its last day without wear) in a log of 60 days or more
 HEALTHY_DAYS = 20
-#: uniform relative spread of each axis's parameters around the paper's drive
+#: uniform relative spread of each axis's parameters around the SCR axis
 PERTURBATION = {"M2": 0.3, "K": 0.15, "Fc": 0.2, "Ktac": 0.02}
 #: relative standard deviation of the day-to-day friction (lognormal)
 DAILY_FRICTION_SCATTER = 0.03
@@ -199,7 +200,7 @@ class Fleet:
 
 
 def _axis_params(base: DriveParams, rng: np.random.Generator) -> DriveParams:
-    """A new axis: the paper's drive with its parameters spread by :data:`PERTURBATION`."""
+    """A new axis: the SCR axis with its parameters spread by :data:`PERTURBATION`."""
     f = {name: 1.0 + spread * rng.uniform(-1.0, 1.0) for name, spread in PERTURBATION.items()}
     p = base.replace(M2=base.M2 * f["M2"], K=base.K * f["K"])
     p = p.replace(Fc=base.Fc * f["Fc"], Fs=base.Fs * f["Fc"])
@@ -237,7 +238,7 @@ def make_fleet(machines: int, days: int, seed: int = 0) -> Fleet:
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ParameterError(f"{name} == {value!r}, must be an integer >= {low}")
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x57EA2]))
-    base = paper_params()
+    base = scr_axis_params()
     ids = [(f"m{m:03d}-{a}", f"m{m:03d}") for m in range(machines) for a in AXES]
     params = [_axis_params(base, rng) for _ in ids]
     n = len(ids)

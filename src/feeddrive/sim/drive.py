@@ -9,11 +9,11 @@ import numpy as np
 
 from feeddrive.exceptions import ParameterError
 from feeddrive.signals import Signal, as_signal
-from feeddrive.sim.equations import N_STATES, initial_mode
+from feeddrive.sim.equations import initial_state
 from feeddrive.sim.kernel import OUTPUT_COLUMNS, integrate
 from feeddrive.sim.linear import LinearDrive, linearize
 from feeddrive.sim.params import DriveParams
-from feeddrive.sim.presets import paper_params
+from feeddrive.sim.presets import PAPER_AMPLIFIER, paper_params
 from feeddrive.sim.record import SimRecord
 
 __all__ = ["FeedDrive", "DEFAULT_LINE_PHASE", "AMPLIFIERS"]
@@ -59,7 +59,9 @@ class FeedDrive:
 
     @classmethod
     def paper(cls, **kwargs: object) -> FeedDrive:
-        """The axis calibrated to the paper (``docs/simulator.md`` documents each value)."""
+        """The axis calibrated to the paper, with its circulating-current converter
+        (``docs/simulator.md`` documents each value); ``kwargs`` go to the constructor."""
+        kwargs.setdefault("amplifier", PAPER_AMPLIFIER)
         return cls(paper_params(), **kwargs)  # type: ignore[arg-type]
 
     def __repr__(self) -> str:
@@ -126,8 +128,7 @@ class FeedDrive:
         ]
         p = tuple(self.params.to_array())  # tuples: passed by value in the compiled loop
         opts = self.options(line_phase, position_loop)
-        x = np.zeros(N_STATES)
-        mode = initial_mode(p, opts)
+        x, mode = initial_state(p, opts)
         breaks = np.unique(np.concatenate([s.t for s in sigs]))
         out = np.empty((n, len(OUTPUT_COLUMNS)))
         args = []

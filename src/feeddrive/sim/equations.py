@@ -311,11 +311,32 @@ def apply_event(
         mode[M_FRIC] = 1 if fnet > 0.0 else -1
 
 
-def initial_mode(p: tuple, opts: tuple) -> np.ndarray:
-    """Mode of a drive at rest at t = 0: no current, slide stuck (or free without friction)."""
+def initial_state(p: tuple, opts: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """State and mode of a drive at rest at t = 0, slide stuck (or free without friction).
+
+    The circulating-current converter is already running: at rest (zero command, firing
+    at 90 deg) its current is in the periodic ripple of zero mean,
+    i = c ((a cos phi + sin phi) / (1 + a^2) + A exp(-a phi)) with c = V_peak / (omega La),
+    a = R / (omega La), phi the angle since the conducting pair fired and A making the
+    ripple repeat every half-cycle. The other converters start without current.
+    """
+    x = np.zeros(N_STATES)
     mode = np.zeros(N_MODES, dtype=np.int64)
     mode[M_BANK] = 1
     mode[M_PAIR] = 1
     mode[M_FRIC] = FRIC_FREE if p[P_FS] == 0.0 and p[P_FC] == 0.0 else FRIC_STUCK
     mode[M_HALF] = int(math.floor(opts[O_PHASE] / math.pi))
-    return mode
+    if opts[O_CCM] != 0.0 and opts[O_IDEAL] == 0.0:
+        psi = opts[O_PHASE] - mode[M_HALF] * math.pi  # angle since the line's zero crossing
+        h = 1 if mode[M_HALF] % 2 == 0 else -1
+        fired = psi >= math.pi / 2  # this half-cycle's pair has fired at 90 deg
+        phi = psi - math.pi / 2 if fired else psi + math.pi / 2
+        omega_la = 2.0 * math.pi * p[P_FLINE] * p[P_LA]
+        a, c = p[P_R] / omega_la, p[P_VLINE] / omega_la
+        decay = -2.0 * a / (1.0 + a * a) / (1.0 - math.exp(-a * math.pi))
+        forced = (a * math.cos(phi) + math.sin(phi)) / (1.0 + a * a)
+        x[X_I] = c * (forced + decay * math.exp(-a * phi))
+        mode[M_COND] = 1
+        mode[M_PAIR] = h if fired else -h
+        mode[M_FIRED] = mode[M_ARMED] = int(fired)
+    return x, mode

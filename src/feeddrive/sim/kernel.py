@@ -22,6 +22,7 @@ import numba as nb
 import numpy as np
 
 from feeddrive.sim.equations import (
+    EV_BREAKAWAY,
     EV_FIRE,
     N_EVENTS,
     N_STATES,
@@ -107,9 +108,11 @@ def _as_tuples(ua0, ua1):
 def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
     """Apply every event that happens at ``t``; returns how many.
 
-    An event happens when its function fell from > 0 (``g_before``) to <= 0;
-    SCR firing is level-triggered: a bank whose firing point has passed fires
-    as soon as it may (after a mode change or a jump of the command). After
+    An event happens when its function fell from > 0 (``g_before``) to <= 0.
+    Two are level-triggered: SCR firing (a bank whose firing point has passed
+    fires as soon as it may, after a mode change or a jump of the command) and
+    breakaway (a stuck slide pushed beyond the static friction moves, even by
+    a load that was there from the start). After
     each change of mode the event functions are evaluated again, so an event
     is applied only if it still happens in the new mode. ``g`` is left at the
     new mode's values.
@@ -123,7 +126,8 @@ def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
         for j in range(N_EVENTS):
             if applied[j]:
                 continue
-            if g[j] <= 0.0 and (j == EV_FIRE or g_before[j] > 0.0):
+            level = j == EV_FIRE or (j == EV_BREAKAWAY and g[j] < 0.0)
+            if g[j] <= 0.0 and (level or g_before[j] > 0.0):
                 apply_event(j, t, x, mode, p, opts, u0, u1)
                 applied[j] = True
                 count += 1

@@ -10,10 +10,18 @@ import math
 
 from feeddrive.sim.params import DriveParams
 
-__all__ = ["paper_params", "ktac_for_speed", "PAPER_SPEED_PER_VOLT"]
+__all__ = [
+    "paper_params",
+    "scr_axis_params",
+    "ktac_for_speed",
+    "PAPER_AMPLIFIER",
+    "PAPER_SPEED_PER_VOLT",
+]
 
 #: slide speed per volt of velocity reference in the paper: 2.65 m/min per V [m/s / V]
 PAPER_SPEED_PER_VOLT = 2.65 / 60.0
+#: the amplifier model of the paper preset (see :class:`feeddrive.sim.FeedDrive`)
+PAPER_AMPLIFIER = "ccm"
 
 
 def ktac_for_speed(params: DriveParams, speed_per_volt: float) -> float:
@@ -34,14 +42,46 @@ def ktac_for_speed(params: DriveParams, speed_per_volt: float) -> float:
 def paper_params() -> DriveParams:
     """The horizontal machining centre axis of the paper, calibrated to Tables 1 and 2.
 
-    Fixed from the paper: the 60 Hz single-phase full-wave amplifier, the 4 ms
-    sampling of its experiments, 2.65 m/min per volt (sets ``Ktac``), a
-    ball-screw lead of 12.7 mm (0.5 in). Chosen for plausibility: a 230 V
-    line (325 V peak), the armature inductance including a smoothing choke.
-    Fitted (``scripts/calibrate_paper_preset.py``, differential evolution within
-    the plausible ranges of ``calibration-notes.md``) so that the paper's two
-    experiments, identified as the paper does, give the poles of its Tables 1
-    and 2 and the pattern of its order tests.
+    Simulate it with the circulating-current dual converter, ``amplifier="ccm"``
+    (:data:`PAPER_AMPLIFIER`; :meth:`FeedDrive.paper` does). Fixed from the paper:
+    the 60 Hz single-phase full-wave amplifier, the 4 ms sampling of its
+    experiments, 2.65 m/min per volt (sets ``Ktac``), a ball-screw lead of
+    12.7 mm (0.5 in). Fitted (differential evolution within the plausible ranges
+    of ``calibration-notes.md``, with the velocity loop's stability under the
+    converter's dead time as a constraint; ``docs/simulator.md``) so that the
+    paper's two experiments, identified as the paper does, give the poles of its
+    Tables 1 and 2 and the pattern and size of its order tests.
+    """
+    p = DriveParams(
+        line_voltage=170.5,
+        R=0.69338,
+        La=0.0099475,
+        Kt=0.552,
+        Kb=0.552,
+        M1=0.026684 / (0.0127 / (2 * math.pi)) ** 2,  # J = 0.02668 kg m^2 at the motor
+        M2=726.77,
+        K=53890000.0,
+        c1=3275.2,
+        c2=3313.6,
+        Fc=368.67,
+        Fs=368.67,
+        Kv=137.47,
+        tau1=0.042261,
+        tau2=2.7189,
+        tau3=0.025095,
+        tau4=0.0047675,
+    )
+    return p.replace(Ktac=ktac_for_speed(p, PAPER_SPEED_PER_VOLT))
+
+
+def scr_axis_params() -> DriveParams:
+    """An axis for the circulating-current-free SCR converter (``amplifier="scr"``).
+
+    The first calibration to the paper's tables, done with the SCR model: it
+    reaches the tables' poles and orders but not their error sizes (its velocity
+    loop is not stable with the converter's dead time; ``docs/simulator.md``).
+    The base axis of the synthetic fleets (:mod:`feeddrive.fleet`), whose
+    detection thresholds were measured on it.
     """
     p = DriveParams(
         line_voltage=325.0,

@@ -23,7 +23,7 @@ from feeddrive.sim.equations import (
     apply_event,
     events,
     half_cycle_end,
-    initial_mode,
+    initial_state,
     rhs,
     start_half_cycle,
 )
@@ -66,8 +66,7 @@ def reference_simulate(
     p = tuple(drive.params.to_array())
     opts = drive.options(line_phase)
     scr = opts[O_IDEAL] == 0.0
-    x = np.zeros(N_STATES)
-    mode = initial_mode(p, opts)
+    x, mode = initial_state(p, opts)
     ua0, ua1 = np.zeros(3), np.zeros(3)
     u = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]  # the inputs' coefficients, as the kernel passes them
     g0, g1 = np.empty(N_EVENTS), np.empty(N_EVENTS)

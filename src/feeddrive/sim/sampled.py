@@ -23,7 +23,7 @@ import numpy as np
 from feeddrive.exceptions import ParameterError
 from feeddrive.signals import Signal, as_signal
 from feeddrive.sim.drive import DEFAULT_LINE_PHASE, FeedDrive
-from feeddrive.sim.equations import N_STATES, initial_mode
+from feeddrive.sim.equations import initial_state
 from feeddrive.sim.kernel import OUTPUT_COLUMNS, integrate
 from feeddrive.sim.record import SimRecord
 
@@ -120,8 +120,7 @@ def simulate_sampled(
 
     p = tuple(drive.params.to_array())
     opts = drive.options(line_phase)
-    x = np.zeros(N_STATES)
-    mode = initial_mode(p, opts)
+    x, mode = initial_state(p, opts)
     breaks = np.unique(np.concatenate([fl_sig.t, t]))
     zero = (np.zeros(1), np.zeros(1), 0.0)
     fl_args = (fl_sig.t, fl_sig.v, float(fl_sig.tail_slope))
