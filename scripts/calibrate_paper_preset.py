@@ -13,6 +13,12 @@ the hardware plausible. Run it to reproduce the numbers in docs/simulator.md:
     python scripts/calibrate_paper_preset.py                # evaluate the preset
     python scripts/calibrate_paper_preset.py --search 600   # search from it for 10 minutes
     python scripts/calibrate_paper_preset.py --amplifier scr --start scr   # the SCR axis
+
+The preset came from two searches on one core each (differential evolution stops
+on the clock, so a rerun lands near, not on, the same point): ``--search 2400
+--seed 5 --start FILE`` from the circulating-current set of the second study
+(docs/simulator.md lists it), then ``--search 1500 --seed 21 --rect-weight 0.3
+--start FILE`` from the first search's best.
 """
 
 from __future__ import annotations
@@ -201,11 +207,12 @@ def _hinge(d: np.ndarray, tol: float) -> float:
     return float(np.sum(np.maximum(0.0, d / tol - 0.6) ** 2))
 
 
-def cost(z: np.ndarray, amplifier: str = PAPER_AMPLIFIER) -> float:
+def cost(z: np.ndarray, amplifier: str = PAPER_AMPLIFIER, rect_weight: float = 1.0) -> float:
     """Distance from the paper: pole targets (0.02 resonance, 0.08 real pole, 0.03 Table 2),
     equation error within 2x, the order-test patterns, the pulses (RMS error 15 %, no sign
     errors), a loop stable with dead time (real part below -0.5 1/s), a slide that stays
-    within :data:`REST_DRIFT` at rest, hardware limits."""
+    within :data:`REST_DRIFT` at rest, hardware limits. ``rect_weight`` scales the
+    rectangular pulse's error term (it conflicts with friction: docs/simulator.md)."""
     try:
         r = experiments(build(z), amplifier=amplifier)
     except Exception:  # an unusable corner of the box (e.g. an unstable loop)
@@ -220,14 +227,17 @@ def cost(z: np.ndarray, amplifier: str = PAPER_AMPLIFIER) -> float:
     c += max(0.0, np.log(r["atilde_change1"] / 0.006)) ** 2
     c += max(0.0, np.log(1.5 * max(r["fall1_34"], 1e-9) / max(r["fall1_23"], 1e-9))) ** 2
     for name in PULSES:
-        c += max(0.0, np.log(r[name] / 0.15)) ** 2 + 0.3 * r[f"{name}_wrong"]
+        weight = rect_weight if name == "rect" else 1.0
+        c += weight * max(0.0, np.log(r[name] / 0.15)) ** 2 + 0.3 * r[f"{name}_wrong"]
     c += max(0.0, np.log(r["rest_drift"] / REST_DRIFT)) ** 2
     c += 10 * (max(0.0, r["re_4ms"] + 0.5) ** 2 + max(0.0, r["re_8ms"] + 0.5) ** 2)
     c = float(c)
     return c if np.isfinite(c) else 1e3
 
 
-def search(seconds: float, seed: int, start: DriveParams, amplifier: str) -> DriveParams:
+def search(
+    seconds: float, seed: int, start: DriveParams, amplifier: str, rect_weight: float
+) -> DriveParams:
     """Differential evolution over :data:`BOUNDS`, starting from ``start``, for ``seconds``."""
     lo, hi = (np.log([b[i] for b in BOUNDS.values()]) for i in (0, 1))
     x0 = np.clip(np.log([getattr(start, k) for k in BOUNDS]), lo + 1e-9, hi - 1e-9)
@@ -235,7 +245,7 @@ def search(seconds: float, seed: int, start: DriveParams, amplifier: str) -> Dri
     res = optimize.differential_evolution(
         cost,
         list(zip(lo, hi, strict=True)),
-        args=(amplifier,),
+        args=(amplifier, rect_weight),
         seed=seed,
         maxiter=10_000,
         popsize=10,
@@ -264,15 +274,25 @@ if __name__ == "__main__":
         type=float,
         metavar="SECONDS",
         default=0.0,
-        help="search for this long (the preset was found in about 5 min from the SCR axis "
-        "after a 2 h study)",
+        help="search for this long (the module docstring says how the preset was found)",
     )
     ap.add_argument("--seed", type=int, default=93)
     ap.add_argument("--amplifier", choices=("ccm", "scr", "ideal"), default=PAPER_AMPLIFIER)
     ap.add_argument(
-        "--start", choices=("paper", "scr"), default="paper", help="the preset to start from"
+        "--start",
+        default="paper",
+        help="where to start: 'paper', 'scr' (the SCR axis) or a JSON file of BOUNDS' names",
     )
+    ap.add_argument("--rect-weight", type=float, default=1.0, help="rectangular pulse's weight")
     args = ap.parse_args()
-    start = paper_params() if args.start == "paper" else scr_axis_params()
-    best = search(args.search, args.seed, start, args.amplifier) if args.search else start
+    if args.start in ("paper", "scr"):
+        start = paper_params() if args.start == "paper" else scr_axis_params()
+    else:
+        named = json.loads(open(args.start).read())
+        start = build(np.log([named[k] for k in BOUNDS]))
+    best = (
+        search(args.search, args.seed, start, args.amplifier, args.rect_weight)
+        if args.search
+        else start
+    )
     report(best, args.amplifier)

@@ -16,7 +16,7 @@ from scipy.signal import lfilter, lfiltic
 
 from feeddrive import IOData, ParameterError, RecommendationRule, arx, order_scan
 from feeddrive.ident import Verdict
-from feeddrive.ident.criteria import a_tilde, free_run_sse, step_changes
+from feeddrive.ident.criteria import BLOCK, a_tilde, error_sums, free_run_sse, step_changes
 from feeddrive.ident.recommend import compute_verdicts, recommend
 from feeddrive.validate import ResidualAnalysis
 from ident_systems import regressor, response, stable_systems
@@ -131,6 +131,45 @@ def test_error_tests_of_a_merged_record_against_each_experiment(initial: str) ->
             free = lfilter(g.b, g.a, part.u[k0:], zi=zi)[0] if k0 else g.simulate(part.u)
             sse += np.sum((part.y[k0:] - free) ** 2)
         assert scan.table.at[m, "response_error"] == pytest.approx(sse / scan.n_rows, rel=1e-9)
+
+
+@pytest.mark.parametrize("k0, max_lag", [(0, 25), (6, 3), (6, 40)])
+def test_error_sums_over_many_blocks_and_records(k0: int, max_lag: int) -> None:
+    """Records of several blocks whose last block is shorter than max_lag: the sums equal
+    plain numpy (equation errors of the records one after another, free runs per record)."""
+    rng = np.random.default_rng(4)
+    models = [(np.real(np.poly([0.9, 0.5 + 0.7j, 0.5 - 0.7j])), [0.0, 0.3, -0.1, 0.05]),
+              (np.array([1.0, -0.6]), [0.0, 0.4]),
+              (np.real(np.poly([0.7, -0.3, 0.2 + 0.6j, 0.2 - 0.6j, 0.5, 0.1])),
+               [0.0, 0.2, 0.1, 0.0, -0.1, 0.05, 0.02])]  # fmt: skip
+    width = max(a.size for a, _ in models)
+    a_t, b_t = np.zeros((width, 3)), np.zeros((width, 3))
+    for i, (a, b) in enumerate(models):
+        a_t[: a.size, i], b_t[: len(b), i] = a, b
+    lengths = (2 * BLOCK + max_lag // 2 + 9, BLOCK + 1, 40)
+    records = [(rng.standard_normal(n), rng.standard_normal(n)) for n in lengths]
+    sums = error_sums(a_t, b_t, records, k0, max_lag)
+    for i, (a, b) in enumerate(models):
+        e, sse = [], 0.0
+        for u, y in records:
+            if k0 == 0:
+                free = lfilter(b, a, u)
+                e.append(lfilter(a, [1.0], y) - lfilter(b, [1.0], u))
+            else:
+                zi = lfiltic(b, a, y[:k0][::-1], u[:k0][::-1])
+                free = np.concatenate([y[:k0], lfilter(b, a, u[k0:], zi=zi)[0]])
+                e.append((lfilter(a, [1.0], y) - lfilter(b, [1.0], u))[k0:])
+            sse += np.sum((y[k0:] - free[k0:]) ** 2)
+        e = np.concatenate(e)
+        lags = [e @ e] + [e[lag:] @ e[:-lag] for lag in range(1, max_lag + 1)]
+        np.testing.assert_allclose(sums.lag_sums[i], lags, rtol=1e-10, atol=1e-9 * lags[0])
+        assert sums.response_sse[i] == pytest.approx(sse, rel=1e-10)
+
+
+def test_error_sums_refuse_a_start_inside_the_models_memory() -> None:
+    a_t = np.array([[1.0], [-0.5], [0.1]])
+    with pytest.raises(ParameterError, match="k0"):
+        error_sums(a_t, a_t, [(np.ones(10), np.ones(10))], 1, 2)
 
 
 def test_free_runs_that_overflow_give_inf() -> None:

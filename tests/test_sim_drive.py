@@ -10,6 +10,7 @@ import pytest
 from feeddrive import signals
 from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.sim import DriveParams, FeedDrive
+from feeddrive.sim.presets import scr_axis_params
 from feeddrive.sim.reference import reference_simulate
 
 DT, N = 0.004, 100
@@ -18,6 +19,12 @@ DT, N = 0.004, 100
 @pytest.fixture(scope="module")
 def paper():
     return FeedDrive.paper()
+
+
+@pytest.fixture(scope="module")
+def scr():
+    """The circulating-current-free SCR converter (extinction, turn-on, bank change-over)."""
+    return FeedDrive(scr_axis_params(), amplifier="scr")
 
 
 def _linear_drive(paper):
@@ -47,19 +54,21 @@ def test_linear_limit_matches_linearized_model(paper, inputs, out):
 
 
 @pytest.mark.parametrize("kind", ["vrv_step", "fl_step"])
-def test_integrator_agrees_with_solve_ivp_reference(paper, kind):
-    """SCR switching and stick-slip on: slide position within 1e-4 of a rtol 1e-9 solve_ivp."""
+def test_integrator_agrees_with_solve_ivp_reference(scr, kind):
+    """SCR switching and stick-slip on: slide position within 1e-4 of a rtol 1e-9 solve_ivp
+    (the circulating-current converter: ``test_circulating_current_converter_agrees...``)."""
     kwargs = {"vrv": signals.step(1.0)} if kind == "vrv_step" else {"fl": signals.step(10230.0)}
-    rec = paper.simulate(**kwargs, dt=DT, samples=N)
-    ref = reference_simulate(paper, **kwargs, dt=DT, samples=N, rtol=1e-9)
+    rec = scr.simulate(**kwargs, dt=DT, samples=N)
+    ref = reference_simulate(scr, **kwargs, dt=DT, samples=N, rtol=1e-9)
     scale = np.max(np.abs(ref["x_p"]))
     assert np.max(np.abs(rec["x_p"] - ref["x_p"])) / scale < 1e-4
     assert np.max(np.abs(rec["i_a"] - ref["i_a"])) / np.max(np.abs(ref["i_a"])) < 1e-3
 
 
-def test_a_command_step_takes_effect_within_one_half_cycle(paper):
-    """A step right after a firing takes effect within one half-cycle (8.33 ms)."""
-    rec = paper.simulate(vrv=signals.step(1.0, start=0.001), dt=1e-4, samples=200, line_phase=0.0)
+def test_a_command_step_takes_effect_within_one_half_cycle(scr):
+    """A step right after a firing takes effect within one half-cycle (8.33 ms): the SCR
+    drive at rest carries no current until then."""
+    rec = scr.simulate(vrv=signals.step(1.0, start=0.001), dt=1e-4, samples=200, line_phase=0.0)
     moving = np.flatnonzero(np.abs(rec["i_a"]) > 1e-9)
     assert moving.size and rec.t[moving[0]] - 0.001 <= 1.0 / 120.0 + 1e-4
 
@@ -197,7 +206,7 @@ def test_unknown_amplifier_is_named():
 
 def test_a_load_present_from_the_start_breaks_the_slide_away():
     """A constant load is a step at t = 0: the stuck slide moves at once (level-triggered
-    breakaway), in the SCR and the compiled reference alike."""
+    breakaway), in the compiled kernel and the solve_ivp reference alike."""
     drive = FeedDrive.paper()
     const = drive.simulate(fl=10230.0, dt=DT, samples=N)
     step = drive.simulate(fl=signals.step(10230.0), dt=DT, samples=N)

@@ -21,9 +21,9 @@ deflection within 10 mm) and has settled by the end: over its last quarter
 the step response varies by less than 10 % of the step and the load
 deflection by less than 10 % of its peak, and the following error's ripple
 (standard deviation) does not grow from the third quarter to the last by
-more than half, plus 10 % of the step (the velocity loop ripples at speed,
-some 0.4 mm peak to peak on the paper preset: a ripple that does not grow
-is not instability).
+more than half, plus 10 % of the step (a velocity loop may ripple at speed,
+some 0.24 mm peak to peak on the SCR axis of ``scr_axis_params``: a ripple
+that does not grow is not instability).
 
 The robustness check draws drives around the nominal one (seeded), each of
 mass, stiffness, friction and amplifier gain scaled by a factor uniform in

@@ -15,6 +15,8 @@ import numba
 import numpy as np
 from scipy import stats
 
+from feeddrive.exceptions import ParameterError
+
 __all__ = [
     "EXACT_FIT_TOL",
     "a_tilde",
@@ -282,6 +284,8 @@ def error_sums(
     ErrorSums
     """
     hist = a_t.shape[0] - 1
+    if 0 < k0 < hist:
+        raise ParameterError(f"k0 == {k0}: the free runs need k0 = 0 or k0 >= {hist} (the order)")
     a_rev, order = _recursions(a_t)
     e_buf = np.zeros((a_t.shape[1], max_lag + BLOCK))
     r_buf = np.empty((a_t.shape[1], hist + BLOCK))

@@ -33,7 +33,9 @@ class FeedDrive:
     Parameters
     ----------
     params : DriveParams, optional
-        The axis (default: :meth:`DriveParams` defaults; see :meth:`paper`).
+        The axis (default: :meth:`DriveParams` defaults; see :meth:`paper`). The
+        parameters of :func:`~feeddrive.sim.presets.paper_params` belong with
+        ``amplifier="ccm"`` (:meth:`paper` pairs them).
     amplifier : {"scr", "ccm", "ideal"}
         ``"scr"`` simulates the firing of the single-phase full-wave dual
         converter (circulating-current free: a bank conducts one way, its current

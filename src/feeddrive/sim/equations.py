@@ -314,11 +314,13 @@ def apply_event(
 def initial_state(p: tuple, opts: tuple) -> tuple[np.ndarray, np.ndarray]:
     """State and mode of a drive at rest at t = 0, slide stuck (or free without friction).
 
-    The circulating-current converter is already running: at rest (zero command, firing
-    at 90 deg) its current is in the periodic ripple of zero mean,
-    i = c ((a cos phi + sin phi) / (1 + a^2) + A exp(-a phi)) with c = V_peak / (omega La),
-    a = R / (omega La), phi the angle since the conducting pair fired and A making the
-    ripple repeat every half-cycle. The other converters start without current.
+    The circulating-current converter is already running: at rest it fires at the
+    angle alpha0 of zero command (90 deg within the usual limits) and its current is in
+    its periodic ripple, of zero mean at 90 deg. Over each half-cycle, with phi the angle
+    since the conducting pair fired, L di/dt = V_peak sin(alpha0 + phi) - R i gives
+    i = c ((a sin(theta) - cos(theta)) / (1 + a^2) + A exp(-a phi)), theta = alpha0 + phi,
+    c = V_peak / (omega La), a = R / (omega La), A making i repeat every half-cycle.
+    The other converters start without current.
     """
     x = np.zeros(N_STATES)
     mode = np.zeros(N_MODES, dtype=np.int64)
@@ -327,15 +329,19 @@ def initial_state(p: tuple, opts: tuple) -> tuple[np.ndarray, np.ndarray]:
     mode[M_FRIC] = FRIC_FREE if p[P_FS] == 0.0 and p[P_FC] == 0.0 else FRIC_STUCK
     mode[M_HALF] = int(math.floor(opts[O_PHASE] / math.pi))
     if opts[O_CCM] != 0.0 and opts[O_IDEAL] == 0.0:
+        alpha0 = math.acos(firing_level(0.0, 1, p))
         psi = opts[O_PHASE] - mode[M_HALF] * math.pi  # angle since the line's zero crossing
         h = 1 if mode[M_HALF] % 2 == 0 else -1
-        fired = psi >= math.pi / 2  # this half-cycle's pair has fired at 90 deg
-        phi = psi - math.pi / 2 if fired else psi + math.pi / 2
+        fired = psi >= alpha0  # this half-cycle's pair has fired
+        phi = psi - alpha0 if fired else psi + math.pi - alpha0
         omega_la = 2.0 * math.pi * p[P_FLINE] * p[P_LA]
         a, c = p[P_R] / omega_la, p[P_VLINE] / omega_la
-        decay = -2.0 * a / (1.0 + a * a) / (1.0 - math.exp(-a * math.pi))
-        forced = (a * math.cos(phi) + math.sin(phi)) / (1.0 + a * a)
-        x[X_I] = c * (forced + decay * math.exp(-a * phi))
+
+        def forced(theta: float) -> float:
+            return (a * math.sin(theta) - math.cos(theta)) / (1.0 + a * a)
+
+        decay = 2.0 * forced(alpha0) / math.expm1(-a * math.pi)  # i(pi) = i(0)
+        x[X_I] = c * (forced(alpha0 + phi) + decay * math.exp(-a * phi))
         mode[M_COND] = 1
         mode[M_PAIR] = h if fired else -h
         mode[M_FIRED] = mode[M_ARMED] = int(fired)
