@@ -21,18 +21,17 @@ the cores lower every figure.
 from __future__ import annotations
 
 import argparse
-import logging
 import os
 import resource
 import tempfile
 import time
 from pathlib import Path
 
-from distributed import Client, LocalCluster
+from distributed import Client
 from threadpoolctl import threadpool_info, threadpool_limits
 
 from feeddrive.fleet.generate import generate
-from feeddrive.fleet.runner import find_records, identify_records
+from feeddrive.fleet.runner import find_records, identify_records, local_cluster
 from feeddrive.fleet.store import Store
 
 
@@ -60,16 +59,7 @@ def _timed_run(paths: list[Path], folder: Path, name: str, **how: object) -> flo
 
 def _on_cluster(paths: list[Path], folder: Path, workers: int) -> tuple[float, list[float]]:
     """(seconds, peak MB of each worker) of a run on a LocalCluster of ``workers``."""
-    with (
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    with local_cluster(workers) as cluster, Client(cluster) as client:
         threads = client.run(_pin_blas)
         assert set(threads.values()) == {1}, threads
         seconds = _timed_run(paths, folder, f"dask{workers}", client=client)

@@ -29,9 +29,9 @@ import time
 
 import numpy as np
 from scipy import optimize
-from scipy.signal import lfilter
 
-from feeddrive import signals
+from feeddrive import IOData, signals
+from feeddrive.ident import PulseTransferFunction
 from feeddrive.ident.criteria import a_tilde
 from feeddrive.paper import TABLE1, TABLE2, printed_roots
 from feeddrive.sim import DriveParams, FeedDrive, linearize
@@ -42,7 +42,7 @@ from feeddrive.sim.presets import (
     paper_params,
     scr_axis_params,
 )
-from feeddrive.validate.compare import turning_points
+from feeddrive.validate import compare
 
 T1 = printed_roots(TABLE1, 3)[0]  # the paper's order-3 poles of Table 1
 T2 = printed_roots(TABLE2, 4)[0]  # the paper's order-4 poles of Table 2
@@ -80,16 +80,6 @@ def _a_tilde(a: np.ndarray, b: np.ndarray, d: int) -> float:
     return a_tilde(a, np.concatenate([np.zeros(d), b]))
 
 
-def pulse_error(y: np.ndarray, y_model: np.ndarray) -> tuple[float, int]:
-    """RMS error relative to the RMS signal, and sign disagreements at the turning points
-    (both beyond 1 % of the peak), as :func:`feeddrive.validate.compare` counts them."""
-    rel = float(np.sqrt(np.mean((y - y_model) ** 2) / np.mean(y**2)))
-    band = 0.01 * np.max(np.abs(y))
-    k = turning_points(y)
-    s, s_model = (np.where(np.abs(v[k]) > band, np.sign(v[k]), 0.0) for v in (y, y_model))
-    return rel, int(np.count_nonzero(s * s_model < 0))
-
-
 def loop_real_part(params: DriveParams, delay: float) -> float:
     """Largest real part of the linearized velocity loop's poles with a Pade model of an
     amplifier dead time ``delay`` [s] (the integrator of the position is left out) [1/s]."""
@@ -115,12 +105,14 @@ def experiments(
     z4 = np.roots(b4)
     at3, at4 = _a_tilde(*fits1[3][:2], 2), _a_tilde(a4, b4, 2)
     a3, b3, _ = fits1[3]
+    model3 = PulseTransferFunction(a3, np.concatenate([[0.0, 0.0], b3]), 2, dt=0.004)
     rest = drive.simulate(vrv=0.0, dt=0.004, samples=100, line_phase=line_phase)
     pulses = {"rest_drift": float(np.max(np.abs(rest["x_p"])))}
     for name, sig in PULSES.items():
         r = drive.simulate(vrv=sig, dt=0.004, samples=100, line_phase=line_phase)
-        y_model = lfilter(np.concatenate([[0.0, 0.0], b3]), a3, r["vrv"])
-        pulses[name], pulses[f"{name}_wrong"] = pulse_error(r["v_p"], y_model)
+        c = compare(model3, IOData.from_record(r, input="vrv", output="v_p"))
+        pulses[name] = c.relative_error
+        pulses[f"{name}_wrong"] = int(np.count_nonzero(~c.polarity_agrees))
     return {
         **pulses,
         "re_4ms": loop_real_part(params, 1 / 240),

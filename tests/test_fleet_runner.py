@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from distributed import Client, LocalCluster
+from distributed import Client
 from typer.testing import CliRunner
 
 from feeddrive.cli import main
@@ -25,16 +25,7 @@ from fleet_data import DETECT, TINY, copy_fleet, fleet, records, with_info
 @pytest.fixture(scope="module")
 def client():
     """One LocalCluster of two single-threaded worker processes for the module."""
-    with (
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.CRITICAL,
-        ) as cluster,
-        Client(cluster) as c,
-    ):
+    with runner.local_cluster(2, silence_logs=logging.CRITICAL) as cluster, Client(cluster) as c:
         yield c
 
 

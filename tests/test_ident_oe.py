@@ -30,7 +30,8 @@ def test_response_error_never_increases_and_the_model_stays_stable(seed, color, 
     assert np.abs(fit.model_.poles).max() < 1
     # the start is the LS model: compare with the scan's response error of that model
     ls = order_scan(data, orders=[order]).models[order]
-    ls_sse = criteria.free_run_sse(ls.a[:, None], ls.b[:, None], data.u, data.y, order)[0]
+    sums = criteria.error_sums(ls.a[:, None], ls.b[:, None], [(data.u, data.y)], order, 0)
+    ls_sse = sums.response_sse[0]
     assert fit.response_error_ * fit.n_rows_ <= ls_sse * (1 + 1e-12)
 
 

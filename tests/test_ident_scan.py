@@ -16,7 +16,7 @@ from scipy.signal import lfilter, lfiltic
 
 from feeddrive import IOData, ParameterError, RecommendationRule, arx, order_scan
 from feeddrive.ident import Verdict
-from feeddrive.ident.criteria import BLOCK, a_tilde, error_sums, free_run_sse, step_changes
+from feeddrive.ident.criteria import BLOCK, a_tilde, error_sums, step_changes
 from feeddrive.ident.recommend import compute_verdicts, recommend
 from feeddrive.validate import ResidualAnalysis
 from ident_systems import regressor, response, stable_systems
@@ -176,7 +176,7 @@ def test_free_runs_that_overflow_give_inf() -> None:
     a_t = np.array([[1.0, 1.0], [-0.5, -1.5]])  # stable, unstable
     b_t = np.array([[0.0, 0.0], [1.0, 1.0]])
     u = np.ones(5000)
-    sse = free_run_sse(a_t, b_t, u, np.zeros(5000), 0)
+    sse = error_sums(a_t, b_t, [(u, np.zeros(5000))], 0, 0).response_sse
     assert np.isfinite(sse[0]) and sse[1] == np.inf
     assert step_changes(a_t, b_t, 5000)[1] == np.inf
 

@@ -62,6 +62,7 @@ __all__ = [
     "identify_chunk",
     "identify_record",
     "identify_records",
+    "local_cluster",
     "task_key",
 ]
 
@@ -235,22 +236,29 @@ def _run_on(client: Any, tasks: Sequence[tuple[str, str]], order: int) -> Iterat
         yield chunk, outcome
 
 
+def local_cluster(workers: int, silence_logs: int = logging.ERROR) -> Any:
+    """A LocalCluster of ``workers`` single-threaded worker processes, no dashboard."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=silence_logs,
+    )
+
+
 def _start_client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
     """(client, cluster) for a scheduler address, or a new LocalCluster (cluster None otherwise)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
             return Client(scheduler, timeout="20s"), None
         except (OSError, TimeoutError) as exc:
             raise DataError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    cluster = local_cluster(workers)
     return Client(cluster), cluster
 
 

@@ -29,7 +29,6 @@ __all__ = [
     "condition_number",
     "ErrorSums",
     "error_sums",
-    "free_run_sse",
     "step_changes",
 ]
 
@@ -299,18 +298,6 @@ def error_sums(
         r_buf[:, :hist] = 0.0  # r = y - yhat = 0 before k0: the free run starts from y
         _error_sums(a_t, b_t, a_rev, order, u, y, start, e_buf, r_buf, lag_sums, r_sse)
     return ErrorSums(lag_sums, np.where(np.isfinite(r_sse), r_sse, np.inf))
-
-
-def free_run_sse(
-    a_t: np.ndarray, b_t: np.ndarray, u: np.ndarray, y: np.ndarray, k0: int
-) -> np.ndarray:
-    """Sum over k >= k0 of (y(k) - yhat(k))^2 for each model driven by ``u`` alone.
-
-    Model i is column i of ``a_t``/``b_t`` (shape (L + 1, n_models)). Before k0
-    the simulated output is the measured one, which needs k0 >= L; k0 = 0 means
-    the system at rest before the record. inf for a model whose response overflows.
-    """
-    return error_sums(a_t, b_t, [(u, y)], k0, 0).response_sse
 
 
 #: The step responses have settled when every increment stays below this
