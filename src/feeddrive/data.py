@@ -26,7 +26,13 @@ TIME_RTOL = 1e-6
 def _as_samples(name: str, values: Any, ndim: tuple[int, ...]) -> np.ndarray:
     """Return ``values`` as a read-only float array, or raise DataError naming ``name``."""
     try:
-        arr = np.array(values, dtype=float)
+        owned = (
+            isinstance(values, np.ndarray)
+            and values.dtype == np.float64
+            and values.flags.owndata
+            and not values.flags.writeable
+        )
+        arr = values if owned else np.array(values, dtype=float)  # read-only: no copy needed
     except (TypeError, ValueError) as exc:
         raise DataError(f"{name} must be numeric samples: {exc}") from None
     if arr.ndim not in ndim:
@@ -66,13 +72,21 @@ class IOData:
         First sample of each experiment after the first, for a record merged
         from several experiments (:func:`feeddrive.preprocess.merge`): the
         estimators build no regressor that reaches across such a boundary.
-    trend : object, optional
+    trend : object or tuple, optional
         What preprocessing removed from the samples (a
         :class:`feeddrive.preprocess.Trend`), so that a model fitted to this
-        record can be used on the raw signals.
+        record can be used on the raw signals. A merged record may hold one
+        per experiment: a tuple of ``len(segments) + 1`` entries (None where
+        nothing was removed); :meth:`experiments` hands each its own.
     source_units : tuple of str
         Units of the input and the output as the file gave them, before
         :func:`feeddrive.io.read` converted the samples to SI (for display).
+    experiment : str
+        Which experiment of its file the record is (an HDF5 group's path, the
+        value of an experiment column); "" for a file of one.
+    notes : tuple of str
+        What the reader did to the samples besides converting units (e.g.
+        "x: scale_factor 0.01 and add_offset 0 applied").
 
     Raises
     ------
@@ -93,6 +107,8 @@ class IOData:
     segments: tuple[int, ...] = field(default=(), kw_only=True)
     trend: Any = field(default=None, kw_only=True)
     source_units: tuple[str, str] = field(default=("", ""), kw_only=True)
+    experiment: str = field(default="", kw_only=True)
+    notes: tuple[str, ...] = field(default=(), kw_only=True)
 
     def __post_init__(self) -> None:
         u = _as_samples("u", self.u, (1, 2))
@@ -120,6 +136,13 @@ class IOData:
                 f"strictly between 0 and {len(y)}"
             )
         object.__setattr__(self, "segments", segments)
+        if isinstance(self.trend, tuple | list):
+            trends = tuple(self.trend)
+            if len(trends) != len(segments) + 1:
+                raise DataError(
+                    f"trend holds {len(trends)} entries for {len(segments) + 1} experiments"
+                )
+            object.__setattr__(self, "trend", trends if any(trends) else None)
 
     # ------------------------------------------------------------------ views
     def __len__(self) -> int:
@@ -143,20 +166,33 @@ class IOData:
         if step < 1:
             raise DataError(f"slice step == {step}, must be >= 1")
         n = len(range(start, stop, step))
-        segments = sorted({-(-(b - start) // step) for b in self.segments if start < b < stop})
+        mapped = sorted({-(-(b - start) // step) for b in self.segments if start < b < stop})
+        segments = tuple(b for b in mapped if 0 < b < n)
+        trend = self.trend
+        if isinstance(trend, tuple):  # the experiments the slice reaches into
+            first = sum(1 for b in self.segments if b <= start)
+            trend = trend[first : first + len(segments) + 1]
+            trend = trend[0] if len(trend) == 1 else trend
         return replace(
             self,
             u=self.u[index],
             y=self.y[index],
             dt=self.dt * step,
             t0=self.t0 + start * self.dt,
-            segments=tuple(b for b in segments if 0 < b < n),
+            segments=segments,
+            trend=trend,
         )
 
     def experiments(self) -> list[IOData]:
-        """The record cut at its ``segments``: one record per experiment."""
+        """The record cut at its ``segments``: one record per experiment (with its trend)."""
         edges = (0, *self.segments, len(self))
         return [self[a:b] for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+    def experiment_trends(self) -> tuple[Any, ...]:
+        """The trend of each experiment (None where nothing was removed)."""
+        if isinstance(self.trend, tuple):
+            return self.trend
+        return (self.trend,) * (len(self.segments) + 1)
 
     def __repr__(self) -> str:
         return (

@@ -32,6 +32,7 @@ __all__ = [
     "decimate",
     "differentiate",
     "merge",
+    "restore",
     "FeedbackTest",
     "FeedbackWarning",
     "check_feedback",
@@ -76,6 +77,30 @@ class Trend:
             np.asarray(y) + self.y_offset + self.y_slope * (np.asarray(t, dtype=float) - self.t_ref)
         )
 
+    def derivative(self, signal: Literal["output", "input"]) -> Trend:
+        """The trend of the signal's time derivative: a line's slope becomes an offset."""
+        if signal == "output":
+            return replace(self, y_offset=self.y_slope, y_slope=0.0)
+        return replace(
+            self, u_offset=self.u_slope, u_slope=np.zeros_like(np.asarray(self.u_slope)) + 0.0
+        )
+
+    def scaled(self, gain: float) -> Trend:
+        """The trend after a linear filter of DC gain ``gain`` (offsets and slopes scaled)."""
+        return replace(
+            self,
+            u_offset=np.multiply(self.u_offset, gain),
+            u_slope=np.multiply(self.u_slope, gain),
+            y_offset=self.y_offset * gain,
+            y_slope=self.y_slope * gain,
+        )
+
+    def restored(self, data: IOData) -> tuple[np.ndarray, np.ndarray]:
+        """(u, y) of ``data`` (one experiment) with this trend added back [their units]."""
+        dt = data.t - self.t_ref
+        u = np.asarray(data.u) + self.u_offset + np.multiply.outer(dt, self.u_slope).squeeze()
+        return u.reshape(np.shape(data.u)), self.output(data.y, data.t)
+
     def __add__(self, other: Trend) -> Trend:
         """The trend ``self`` followed by ``other`` (removed after it), as one trend."""
         shift = other.t_ref - self.t_ref
@@ -91,8 +116,8 @@ class Trend:
 def detrend(data: IOData, kind: Literal["mean", "linear"] = "mean") -> IOData:
     """Remove the mean (``"mean"``) or the least-squares line (``"linear"``) of u and y.
 
-    A merged record gets one trend, fitted over all its samples. The removed
-    trend is added to ``data.trend``.
+    A merged record gets one trend, fitted over all its samples, added to the
+    trend of each of its experiments (``data.trend``).
 
     Raises
     ------
@@ -120,8 +145,8 @@ def detrend(data: IOData, kind: Literal["mean", "linear"] = "mean") -> IOData:
     )
     out = signals - removed
     u = out[:, :nu] if nu > 1 else out[:, 0]
-    total = trend if data.trend is None else data.trend + trend
-    return replace(data, u=u, y=out[:, -1], trend=total)
+    total = tuple(trend if old is None else old + trend for old in data.experiment_trends())
+    return replace(data, u=u, y=out[:, -1], trend=total[0] if len(total) == 1 else total)
 
 
 def window(data: IOData, start: float | None = None, stop: float | None = None) -> IOData:
@@ -141,7 +166,10 @@ def decimate(data: IOData, factor: int) -> IOData:
 
     The filter is scipy's order-8 Chebyshev type I low-pass at 0.8 of the new
     Nyquist frequency, run forward and backward (no phase shift). Each
-    experiment of a merged record is decimated on its own.
+    experiment of a merged record is decimated on its own. The filter passes
+    a constant at 0.9886 of its value (its 0.05 dB ripple, twice), so the
+    trend is scaled by the same gain and :func:`restore` stays the decimated
+    raw record.
 
     Raises
     ------
@@ -154,6 +182,10 @@ def decimate(data: IOData, factor: int) -> IOData:
         raise ParameterError(f"factor == {factor!r}, must be an integer >= 1")
     if factor == 1:
         return data
+    # scipy's filter (order-8 Chebyshev I, 0.05 dB ripple) passes DC at -0.05 dB, twice
+    # (forward and backward): the trend of each experiment shrinks by the same gain
+    b, a = scipy.signal.cheby1(8, 0.05, 0.8 / factor)
+    gain = float(np.sum(b) / np.sum(a)) ** 2
     parts = []
     for part in data.experiments():
         if len(part) <= 27:
@@ -166,6 +198,7 @@ def decimate(data: IOData, factor: int) -> IOData:
                 u=scipy.signal.decimate(part.u, int(factor), axis=0, zero_phase=True),
                 y=scipy.signal.decimate(part.y, int(factor), zero_phase=True),
                 dt=part.dt * factor,
+                trend=None if part.trend is None else part.trend.scaled(gain),
             )
         )
     return merge(parts) if len(parts) > 1 else parts[0]
@@ -176,8 +209,10 @@ def differentiate(data: IOData, signal: Literal["output", "input"] = "output") -
 
     Central differences inside, one-sided at the ends (numpy.gradient), per
     experiment. The name becomes ``d<name>/dt`` and the unit its derivative
-    (m -> m/s, rad -> rad/s). Differencing amplifies noise: decimate or
-    low-pass the record first where it is noisy.
+    (m -> m/s, rad -> rad/s). The trend of the signal becomes the trend of
+    its derivative (a removed line's slope is the velocity's removed offset),
+    so :func:`restore` gives the derivative of the raw signal. Differencing
+    amplifies noise: decimate or low-pass the record first where it is noisy.
     """
     if signal not in ("output", "input"):
         raise ParameterError(f"signal == {signal!r}, must be 'output' or 'input'")
@@ -188,10 +223,11 @@ def differentiate(data: IOData, signal: Literal["output", "input"] = "output") -
     for part in data.experiments():
         if len(part) < 2:
             raise DataError("an experiment of 1 sample cannot be differentiated")
+        trend = None if part.trend is None else part.trend.derivative(signal)
         if signal == "output":
-            parts.append(replace(part, y=np.gradient(part.y, part.dt)))
+            parts.append(replace(part, y=np.gradient(part.y, part.dt), trend=trend))
         else:
-            parts.append(replace(part, u=np.gradient(part.u, part.dt, axis=0)))
+            parts.append(replace(part, u=np.gradient(part.u, part.dt, axis=0), trend=trend))
     out = merge(parts) if len(parts) > 1 else parts[0]
     if signal == "output":
         return replace(
@@ -202,6 +238,10 @@ def differentiate(data: IOData, signal: Literal["output", "input"] = "output") -
 
 def merge(records: Sequence[IOData]) -> IOData:
     """Join experiments end to end into one record whose ``segments`` mark the boundaries.
+
+    Each experiment keeps its own trend (``data.trend`` becomes one per
+    experiment when they differ), and its own ``t0`` is dropped: the merged
+    record runs on from the first one's time.
 
     Raises
     ------
@@ -227,12 +267,37 @@ def merge(records: Sequence[IOData]) -> IOData:
     for rec, start in zip(records[1:], edges[:-1], strict=True):
         segments.extend(int(start) + s for s in rec.segments)
     segments.extend(first.segments)
+    starts = [0, *(int(e) for e in edges[:-1])]
+    trends = [  # each trend moved to the times the merged record gives its samples
+        None if tr is None else replace(tr, t_ref=tr.t_ref + first.t0 + k * first.dt - r.t0)
+        for r, k in zip(records, starts, strict=True)
+        for tr in r.experiment_trends()
+    ]
+    one = len(trends) == 1 or all(tr is None for tr in trends)
     return replace(
         first,
         u=np.concatenate([r.u for r in records]),
         y=np.concatenate([r.y for r in records]),
         segments=tuple(sorted(segments)),
+        trend=trends[0] if one else tuple(trends),
     )
+
+
+def restore(data: IOData) -> IOData:
+    """The record with every experiment's trend added back (the raw signals), trend None.
+
+    ``restore(detrend(x))`` is ``x``; after further transforms it is the same
+    transforms applied to the raw record (``restore(differentiate(detrend(x)))``
+    is ``differentiate(x)``).
+    """
+    if data.trend is None:
+        return data
+    u, y = [], []
+    for part, trend in zip(data.experiments(), data.experiment_trends(), strict=True):
+        pu, py = (part.u, part.y) if trend is None else trend.restored(part)
+        u.append(pu)
+        y.append(py)
+    return replace(data, u=np.concatenate(u), y=np.concatenate(y), trend=None)
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,8 @@ whitespace ``.dat``          columns ``"1"``, ``"2"``, ... (DaISy layout)
 TwinCAT Scope CSV export     channels as (timestamp [ms], value) pairs
 Parquet                      only the columns used are read (pyarrow)
 MAT v5 / MAT v7.3            scipy.io / h5py; variables are vectors
-HDF5                         datasets of the root, or of each group (one experiment each)
+HDF5                         each group holding datasets, at any depth, is an experiment
+                             labelled by its path; CF scale_factor/add_offset applied
 ===========================  ==========================================================
 
 Samples are converted to SI once, here, from the unit table
@@ -72,7 +73,7 @@ def open_tables(path: str | PathLike[str]) -> list[Table]:
         return [read_mat5(path)]
     if suffix in (".h5", ".hdf5", ".hdf"):
         return read_hdf5(path)
-    return [read_text(path, path.read_bytes())]
+    return [read_text(path)]
 
 
 def read_frame(path: str | PathLike[str]) -> pd.DataFrame:
@@ -175,7 +176,9 @@ def _converted(
         factor, si = to_si(unit, column=column)
     except DataError as exc:
         raise DataError(f"{table.path}: {exc}") from None
-    return (values * factor if factor != 1.0 else values), si, unit
+    out = values * factor if factor != 1.0 else values
+    out.setflags(write=False)  # the record takes it as it is (no copy)
+    return out, si, unit
 
 
 def _time_column(table: Table, inputs: list[str], time: str | None) -> str:
@@ -221,14 +224,19 @@ def _records(
         t, tunit, _ = _converted(table, tcol, raw[tcol], units)
         if tunit not in ("s", ""):
             raise DataError(f"{table.path}: time column {tcol!r} is in {tunit}, not a time")
-    parts = [slice(0, len(raw[output]))]
+    parts = [slice(None)]
+    labels = [table.label]
     if experiment is not None:
         ids = raw[experiment]
         edges = [0, *(np.flatnonzero(np.diff(ids) != 0) + 1).tolist(), ids.size]
         parts = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        labels = [f"{ids[p.start]:g}" for p in parts]
+    notes = tuple(
+        table.notes[n] for n in dict.fromkeys(table.resolve(c) for c in wanted) if n in table.notes
+    )
     out = []
-    for part in parts:
-        cols = {c: v[0][part] for c, v in converted.items()}
+    for part, label in zip(parts, labels, strict=True):
+        cols = {c: v[0] if part == slice(None) else v[0][part] for c, v in converted.items()}
         if t is not None and tcol is not None:
             step, t0, cols = _timebase(table, tcol, t[part], cols, dt, resample, rtol)
         else:  # no time column is read only when dt is given
@@ -247,6 +255,8 @@ def _records(
                     input_unit=",".join(converted[c][1] for c in inputs),
                     output_unit=converted[output][1],
                     source_units=(",".join(converted[c][2] for c in inputs), converted[output][2]),
+                    experiment=label,
+                    notes=notes,
                 )
             )
         except DataError as exc:
@@ -264,6 +274,11 @@ def _timebase(
     rtol: float,
 ) -> tuple[float, float, dict[str, np.ndarray]]:
     """(dt, t0, columns) on a uniform time base: checked, or resampled onto one."""
+    if t.size < 2:
+        raise DataError(
+            f"{table.path}: time column {tcol!r} has {t.size} sample; a record needs two "
+            "for its sampling interval (or give dt)"
+        )
     if resample is None:
         try:
             step, t0 = uniform_step(t, tcol, rtol)

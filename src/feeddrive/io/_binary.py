@@ -141,26 +141,75 @@ def read_hdf5(path: Path) -> list[Table]:
     return tables
 
 
+def _attr_text(path: Path, where: str, value: Any) -> str:
+    """An HDF5 text attribute in any of its usual encodings (bytes, str, arrays of one)."""
+    if isinstance(value, np.ndarray):
+        if value.size != 1:
+            raise DataError(f"{path}: {where} holds {value.size} values, not one unit")
+        value = value.reshape(-1)[0]
+    if isinstance(value, bytes | np.bytes_):
+        try:
+            return bytes(value).decode("utf-8").strip()
+        except UnicodeDecodeError:
+            return bytes(value).decode("latin-1").strip()
+    return str(value).strip()
+
+
+def _cf_number(path: Path, where: str, value: Any) -> float:
+    arr = np.asarray(value).reshape(-1)
+    if arr.size != 1 or arr.dtype.kind not in "biuf":
+        raise DataError(f"{path}: {where} is {value!r}, not one number")
+    return float(arr[0])
+
+
+def _cf(path: Path, where: str, attrs: Any) -> tuple[float, float, float | None]:
+    """(scale_factor, add_offset, fill value or None) of a dataset (CF conventions)."""
+    scale = _cf_number(path, f"{where} scale_factor", attrs["scale_factor"]) if (
+        "scale_factor" in attrs
+    ) else 1.0
+    offset = _cf_number(path, f"{where} add_offset", attrs["add_offset"]) if (
+        "add_offset" in attrs
+    ) else 0.0
+    fill = None
+    for key in ("_FillValue", "missing_value"):
+        if key in attrs:
+            fill = _cf_number(path, f"{where} {key}", attrs[key])
+    return scale, offset, fill
+
+
 def _hdf5_tables(path: Path, f: Any) -> list[Table]:
+    """One table per group (the root included) that holds datasets, at every depth.
+
+    Groups whose name starts with ``#`` (MATLAB's ``#refs#``) are skipped.
+    """
     import h5py
 
-    groups = [("", f)] + [(k, g) for k, g in f.items() if isinstance(g, h5py.Group)]
+    groups = [("", f)]
+    f.visititems(
+        lambda name, obj: groups.append((name, obj))
+        if isinstance(obj, h5py.Group) and not any(p.startswith("#") for p in name.split("/"))
+        else None
+    )
     tables = []
     for label, group in groups:
         datasets = [k for k, d in group.items() if isinstance(d, h5py.Dataset)]
         if not datasets:
             continue
         names, units, header_of = _named(path, datasets)
+        notes = {}
         for name in names:
             attrs = group[header_of[name]].attrs
+            where = f"{group.name.rstrip('/')}/{header_of[name]}"
             for key in ("unit", "units"):
                 if key in attrs:
-                    value = attrs[key]
-                    units[name] = value.decode() if isinstance(value, bytes) else str(value)
-        tables.append(Table(path, names, units, _hdf5_loader(path, label, header_of), label))
+                    units[name] = _attr_text(path, f"{where} attribute {key!r}", attrs[key])
+            scale, offset, fill = _cf(path, where, attrs)
+            if (scale, offset) != (1.0, 0.0):
+                notes[name] = f"{name}: scale_factor {scale:g} and add_offset {offset:g} applied"
+        tables.append(
+            Table(path, names, units, _hdf5_loader(path, label, header_of), label, notes=notes)
+        )
     return tables
-
-
 def _hdf5_loader(
     path: Path, label: str, header_of: dict[str, str]
 ) -> Callable[[list[str]], dict[str, np.ndarray]]:
@@ -175,7 +224,13 @@ def _hdf5_loader(
                     data = group[header_of[w]]
                     if data.dtype.kind not in "biuf":
                         raise DataError(f"{path}: {w!r} holds {data.dtype} values, not numbers")
-                    out[w] = _vector(path, w, data[()])
+                    values = _vector(path, w, data[()])
+                    scale, offset, fill = _cf(path, data.name, data.attrs)
+                    if fill is not None:
+                        values = np.where(values == fill, np.nan, values)
+                    if (scale, offset) != (1.0, 0.0):
+                        values = values * scale + offset
+                    out[w] = values
         except DataError:
             raise
         except Exception as exc:  # a damaged file fails only when its data are read

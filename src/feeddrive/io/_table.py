@@ -22,15 +22,16 @@ def numeric(path: Path, column: str, values: np.ndarray, decimal: str = ".") -> 
     """
     arr = np.asarray(values)
     if arr.dtype.kind in "OUS":
-        text = pd.Series(arr, dtype=object).astype(str).str.strip()
+        text = pd.Series(arr, dtype=object).map(_cell)
         if decimal != ".":
             text = text.str.replace(decimal, ".", regex=False)
         out = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
         bad = np.isnan(out) & ~text.str.lower().isin(["", "nan"]).to_numpy()
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
+            cell = _cell(arr[k])
             raise DataError(
-                f"{path}: column {column!r} has text {text.iloc[k][:40]!r} at row {k}, not a number"
+                f"{path}: column {column!r} has text {cell[:40]!r} at row {k}, not a number"
             )
         arr = out
     elif arr.dtype.kind not in "biuf":
@@ -42,6 +43,15 @@ def numeric(path: Path, column: str, values: np.ndarray, decimal: str = ".") -> 
         what = "a missing value (NaN)" if np.isnan(arr[k]) else f"a non-finite value ({arr[k]})"
         raise DataError(f"{path}: column {column!r} has {what} at row {k}")
     return arr
+
+
+def _cell(value: object) -> str:
+    """A cell as stripped text ("" for a missing one)."""
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return ""
+    if isinstance(value, bytes):
+        value = value.decode("latin-1")
+    return str(value).strip()
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,6 +75,9 @@ class Table:
         For a file with a time column per channel (TwinCAT), channel -> its time column.
     decimal : str
         Decimal mark of numbers stored as text.
+    notes : Mapping[str, str]
+        What the reader does to a column's samples besides the unit (CF
+        ``scale_factor``), column -> a sentence.
     """
 
     path: Path
@@ -74,6 +87,7 @@ class Table:
     label: str = ""
     timestamps: Mapping[str, str] = field(default_factory=dict)
     decimal: str = "."
+    notes: Mapping[str, str] = field(default_factory=dict)
 
     def resolve(self, column: str) -> str:
         """Return the name of ``column`` (given by name, or by name with its unit)."""
