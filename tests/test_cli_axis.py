@@ -17,6 +17,15 @@ from feeddrive.cli._app import app
 from shared_data import record
 
 KEYS = {"mass", "viscous", "coulomb", "coulomb_asymmetry", "offset", "relative_error", "std"}
+ADDED = {
+    "std_method",
+    "hac_lags",
+    "std_ols",
+    "condition_number",
+    "cutoff_hz",
+    "decimation",
+    "filter_sweep",
+}
 
 
 @pytest.fixture
@@ -41,8 +50,11 @@ def test_json_contract_and_table(trace: Path, tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert "mass" in result.stdout and "Axis parameters" in result.stdout
     d = json.loads(out.read_text())
-    assert set(d) == KEYS
-    assert set(d["std"]) == KEYS - {"relative_error", "std"}
+    assert set(d) == KEYS | ADDED
+    assert set(d["std"]) == set(d["std_ols"]) == KEYS - {"relative_error", "std"}
+    assert d["std_method"] == "newey-west" and d["hac_lags"] >= 1
+    assert d["filter_sweep"]["cutoff_hz"] == pytest.approx([20, 50, 100, 150, 200])
+    assert "sweep" in result.stdout and "std_ols" in result.stdout
     assert d["mass"] == pytest.approx(50, rel=0.01) and d["viscous"] == pytest.approx(120, rel=0.01)
     assert d["coulomb"] == pytest.approx(8, rel=0.03) and d["offset"] == pytest.approx(1.0, abs=0.1)
     assert d["coulomb_asymmetry"] == 0.0 and d["std"]["coulomb_asymmetry"] is None
@@ -60,6 +72,12 @@ def test_emps_through_the_cli(tmp_path: Path) -> None:
     assert d["mass"] == pytest.approx(95.1089, rel=0.01)
     assert d["viscous"] == pytest.approx(203.5034, rel=0.01)
     assert d["coulomb"] == pytest.approx(20.3935, rel=0.03)
+    # Newey-West standard errors: 2.8-4.3 times the textbook ones (residuals correlated)
+    ratios = [d["std"][k] / d["std_ols"][k] for k in ("mass", "viscous", "coulomb", "offset")]
+    assert all(2.5 < r < 5 for r in ratios), ratios
+    sweep = d["filter_sweep"]
+    assert sweep["values"]["mass"][0] == pytest.approx(95.705, abs=0.01)  # at 20 Hz
+    assert sweep["half_range"]["viscous"] == pytest.approx(1.876, abs=0.01)
 
 
 def test_errors_are_one_line_and_exit_1(

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from feeddrive import DataError, IOData, ParameterError
+import scipy.signal
+
 from feeddrive.greybox import PARAMETERS, cross_validate, identify_axis
 from feeddrive.preprocess import merge
 
@@ -56,7 +58,7 @@ def test_symmetric_friction_recovered_with_standard_errors() -> None:
     assert all(res.std[p] > 0 for p in PARAMETERS if p != "coulomb_asymmetry")
     assert 0 < res.relative_error < 0.1 and res.condition_number > 1
     d = res.to_dict()
-    assert set(d) == {*PARAMETERS, "relative_error", "std"}
+    assert {*PARAMETERS, "relative_error", "std"} <= set(d)
     assert "relative error" in res.summary()
 
 
@@ -101,3 +103,46 @@ def test_bad_options() -> None:
         identify_axis(data, decimation=0)
     with pytest.raises(DataError, match="too short"):
         identify_axis(data[:20])
+
+
+def _correlated_axis(seed: int, n: int = 20000) -> IOData:
+    """The moving axis with force noise of AR(1) pole 0.995 at 1 kHz (slowly varying)."""
+    rng = np.random.default_rng(seed)
+    noise = scipy.signal.lfilter([1.0], [1.0, -0.995], 0.3 * rng.standard_normal(n))
+    return IOData(_force_free(n) + noise, _axis(seed=0, n=n).y, dt=DT)
+
+
+def _force_free(n: int) -> np.ndarray:
+    """The noise-free force of :func:`_axis`."""
+    w1, w2 = 2 * np.pi * 0.4, 2 * np.pi * 1.3
+    t = DT * np.arange(n)
+    v = 0.1 * np.sin(w1 * t) + 0.03 * np.sin(w2 * t)
+    acc = 0.1 * w1 * np.cos(w1 * t) + 0.03 * w2 * np.cos(w2 * t)
+    return M * acc + FV * v + FC * np.sign(v) + OFFSET
+
+
+def test_newey_west_std_matches_the_spread_over_noise_draws_and_ols_does_not() -> None:
+    """Correlated residuals: HAC std within 35 % of the Monte Carlo spread; textbook std < half."""
+    fits = [identify_axis(_correlated_axis(seed), sweep=None) for seed in range(40)]
+    for name in ("mass", "viscous", "coulomb", "offset"):
+        spread = np.std([getattr(f, name) for f in fits], ddof=1)
+        hac = np.mean([f.std[name] for f in fits])
+        ols = np.mean([f.std_ols[name] for f in fits])
+        assert hac == pytest.approx(spread, rel=0.35), (name, hac, spread)
+        assert ols < 0.5 * spread, (name, ols, spread)
+
+
+def test_filter_sweep_refits_at_each_cutoff() -> None:
+    data = _axis()
+    res = identify_axis(data)
+    assert res.sweep is not None and res.sweep.cutoff_hz == pytest.approx((20, 50, 100, 150, 200))
+    at_40 = identify_axis(data, cutoff_hz=40.0, sweep=None)
+    k = 0
+    swept = identify_axis(data, cutoff_hz=200.0, sweep=(0.2, 1.0, 5.0))  # 1000 Hz is left out
+    assert swept.sweep is not None and swept.sweep.cutoff_hz == pytest.approx((40.0, 200.0))
+    assert swept.sweep.values["mass"][k] == at_40.mass
+    spread = (max(res.sweep.values["viscous"]) - min(res.sweep.values["viscous"])) / 2
+    assert res.sweep.half_range["viscous"] == spread and res.sweep.half_range[
+        "coulomb_asymmetry"
+    ] is None
+    assert "sweep" in res.summary()

@@ -25,12 +25,28 @@ s the sign with a dead band, m = 1 in motion; Fc = (Fc+ + Fc-)/2 and
 dFc = (Fc+ - Fc-)/2. By default the friction is symmetric (dFc = 0, not
 estimated) and the offset holds the constant force in motion, as in the
 benchmark's reference model.
+
+Uncertainty: the filtered and decimated residuals are correlated (EMPS: 0.71
+at lag 1), so the textbook standard errors sigma sqrt(diag (Phi' Phi)^-1)
+(``std_ols``) are several times too small. ``std`` is the Newey-West HAC
+estimate (:mod:`feeddrive.hac`, Bartlett weights, Andrews' plug-in
+bandwidth ``hac_lags``): deterministic, computed from the QR factor, valid
+under the residuals' correlation. It was chosen over a moving-block
+bootstrap, which needs a block length chosen just as freely, is random and
+costs hundreds of refits. Neither covers the choice of the filter:
+``sweep`` refits with the cut-off at 0.2 .. 2 times the one used and reports
+each parameter's half range beside ``std``.
+
+``condition_number`` is cond(Phi) = s_max / s_min of the observation matrix
+(the 2-norm, as the EMPS benchmark publishes it, 25.99), the square root of
+cond(Phi' Phi); the order scan's ``condition_number``
+(:mod:`feeddrive.ident.scan`) is that of Phi' Phi.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -40,8 +56,17 @@ import scipy.signal
 
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
+from feeddrive.hac import newey_west
 
-__all__ = ["AxisParameters", "identify_axis", "cross_validate", "PARAMETERS", "UNITS"]
+__all__ = [
+    "AxisParameters",
+    "CutoffSweep",
+    "identify_axis",
+    "cross_validate",
+    "PARAMETERS",
+    "UNITS",
+    "SWEEP_FACTORS",
+]
 
 #: Parameter names in the order of the observation matrix's columns.
 PARAMETERS = ("mass", "viscous", "coulomb", "coulomb_asymmetry", "offset")
@@ -52,6 +77,36 @@ UNITS = MappingProxyType(
 )
 #: Butterworth order of the position filter.
 BUTTER_ORDER = 4
+#: Cut-offs of the filter sweep, as multiples of the cut-off of the fit.
+SWEEP_FACTORS = (0.2, 0.5, 1.0, 1.5, 2.0)
+
+
+@dataclass(frozen=True, eq=False)
+class CutoffSweep:
+    """The parameters refitted with other cut-offs of the position filter.
+
+    Attributes
+    ----------
+    cutoff_hz : tuple of float
+        The cut-offs [Hz] (those below fs/2 of the sweep factors).
+    values : Mapping[str, tuple of float]
+        Each parameter at each cut-off [its unit].
+    half_range : Mapping[str, float or None]
+        (max - min) / 2 of each parameter over the sweep [its unit]; None where
+        not estimated.
+    """
+
+    cutoff_hz: tuple[float, ...]
+    values: Mapping[str, tuple[float, ...]]
+    half_range: Mapping[str, float | None]
+
+    def to_dict(self) -> dict[str, Any]:
+        """As JSON: ``cutoff_hz``, ``values`` (lists) and ``half_range``."""
+        return {
+            "cutoff_hz": list(self.cutoff_hz),
+            "values": {k: list(v) for k, v in self.values.items()},
+            "half_range": dict(self.half_range),
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,11 +126,12 @@ class AxisParameters:
     offset : float
         Constant force offset [N].
     std : Mapping[str, float or None]
-        Standard error of each parameter (None where not estimated).
+        Standard error of each parameter, valid under correlated residuals
+        (Newey-West HAC, see the module); None where not estimated.
     relative_error : float
         ||tau - Phi theta|| / ||tau|| over the rows of the fit (a fraction).
     condition_number : float
-        Condition number of the observation matrix Phi.
+        cond(Phi) = s_max / s_min of the observation matrix (not of Phi' Phi).
     n_rows : int
         Rows of the fit (after decimation).
     cutoff_hz : float
@@ -85,6 +141,13 @@ class AxisParameters:
     v_rest : float or None
         Speed at or below which the axis counted as at rest [m/s]; None for
         the symmetric model.
+    std_ols : Mapping[str, float or None]
+        The textbook standard errors sigma sqrt(diag (Phi' Phi)^-1), valid
+        only for uncorrelated residuals (for comparison).
+    hac_lags : int
+        Bandwidth of the Newey-West estimate [rows after decimation].
+    sweep : CutoffSweep or None
+        The parameters at other cut-offs (None if not swept).
     """
 
     mass: float
@@ -99,12 +162,28 @@ class AxisParameters:
     cutoff_hz: float
     decimation: int
     v_rest: float | None
+    std_ols: Mapping[str, float | None] = field(default_factory=dict)
+    hac_lags: int = 0
+    sweep: CutoffSweep | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """The contract of ``feeddrive axis --json``: the parameters, relative error, std."""
+        """The contract of ``feeddrive axis --json``.
+
+        The parameters, ``relative_error``, ``std`` (HAC), and added beside
+        them ``std_method``, ``hac_lags``, ``std_ols``, ``condition_number``
+        (of Phi), ``cutoff_hz``, ``decimation`` and ``filter_sweep``
+        (:meth:`CutoffSweep.to_dict`, or None).
+        """
         out: dict[str, Any] = {name: float(getattr(self, name)) for name in PARAMETERS}
         out["relative_error"] = float(self.relative_error)
         out["std"] = dict(self.std)
+        out["std_method"] = "newey-west"
+        out["hac_lags"] = int(self.hac_lags)
+        out["std_ols"] = dict(self.std_ols)
+        out["condition_number"] = float(self.condition_number)
+        out["cutoff_hz"] = float(self.cutoff_hz)
+        out["decimation"] = int(self.decimation)
+        out["filter_sweep"] = None if self.sweep is None else self.sweep.to_dict()
         return out
 
     def relative_std(self, name: str) -> float | None:
@@ -114,18 +193,33 @@ class AxisParameters:
 
     def summary(self) -> str:
         """The parameters with their standard errors and relative standard errors, as text."""
-        lines = [f"{'parameter':<18} {'value':>12} {'std':>10} {'std %':>7}  unit"]
+        def num(x: float | None) -> str:
+            return "-" if x is None else f"{x:.4g}"
+
+        lines = [
+            f"{'parameter':<18} {'value':>12} {'std':>10} {'std %':>7} {'std_ols':>10} "
+            f"{'sweep +-':>10}  unit"
+        ]
         for name in PARAMETERS:
-            sd, rel = self.std[name], self.relative_std(name)
+            rel = self.relative_std(name)
+            spread = None if self.sweep is None else self.sweep.half_range[name]
             lines.append(
-                f"{name:<18} {getattr(self, name):>12.5g} {'-' if sd is None else f'{sd:.4g}':>10} "
-                f"{'-' if rel is None else f'{100 * rel:.2f}':>7}  {UNITS[name]}"
+                f"{name:<18} {getattr(self, name):>12.5g} {num(self.std[name]):>10} "
+                f"{'-' if rel is None else f'{100 * rel:.2f}':>7} "
+                f"{num(self.std_ols.get(name)):>10} {num(spread):>10}  {UNITS[name]}"
             )
         lines.append(
             f"relative error {100 * self.relative_error:.3f} %, cond(Phi) "
             f"{self.condition_number:.4g}, {self.n_rows} rows "
-            f"(cut-off {self.cutoff_hz:g} Hz, decimation {self.decimation})"
+            f"(cut-off {self.cutoff_hz:g} Hz, decimation {self.decimation}); std: Newey-West, "
+            f"{self.hac_lags} lags"
         )
+        if self.sweep is not None:
+            lines.append(
+                "sweep: cut-off "
+                + ", ".join(f"{c:g}" for c in self.sweep.cutoff_hz)
+                + " Hz (half range of each parameter)"
+            )
         return "\n".join(lines)
 
 
@@ -147,6 +241,8 @@ def identify_axis(
     decimation: int | None = None,
     asymmetric: bool = False,
     v_rest: float | None = None,
+    hac_lags: int | None = None,
+    sweep: Sequence[float] | None = SWEEP_FACTORS,
 ) -> AxisParameters:
     """Estimate M, Fv, Fc (optionally its asymmetry) and the offset by IDIM least squares.
 
@@ -169,6 +265,14 @@ def identify_axis(
     v_rest : float, optional
         Speed at or below which the axis counts as at rest [m/s], with
         ``asymmetric``; default 1 % of the peak filtered speed.
+    hac_lags : int, optional
+        Bandwidth of the Newey-West standard errors [rows after decimation];
+        default Andrews' plug-in rule (:func:`feeddrive.hac.andrews_lags`).
+    sweep : sequence of float or None
+        Cut-offs of the filter sweep as multiples of the cut-off (default
+        :data:`SWEEP_FACTORS`; those at or above fs/2 are left out); each is
+        fitted with its own default decimation unless ``decimation`` is given.
+        None: no sweep.
 
     Raises
     ------
@@ -199,14 +303,29 @@ def identify_axis(
             rest = 0.01 * float(peak)
         else:
             rest = float(v_rest)
-    phi, tau = _observations(data, cutoff, nd, rest)
-    return _least_squares(phi, tau, rest, cutoff, nd)
+    if hac_lags is not None and (isinstance(hac_lags, bool) or int(hac_lags) < 0):
+        raise ParameterError(f"hac_lags == {hac_lags!r}, must be an integer >= 0")
+    phi, tau, blocks = _observations(data, cutoff, nd, rest)
+    result = _least_squares(phi, tau, blocks, rest, cutoff, nd, hac_lags)
+    if sweep is None:
+        return result
+    cutoffs = sorted({cutoff * float(f) for f in sweep if 0.0 < cutoff * float(f) < fs / 2.0})
+    fits = []
+    for c in cutoffs:
+        ndc = max(1, int(fs / (2.0 * c))) if decimation is None else nd
+        fits.append(_least_squares(*_observations(data, c, ndc, rest), rest, c, ndc, hac_lags))
+    names = PARAMETERS if rest is not None else _SYMMETRIC
+    values = {k: tuple(float(getattr(f, k)) for f in fits) for k in PARAMETERS}
+    half = {k: (max(v) - min(v)) / 2.0 if k in names else None for k, v in values.items()}
+    table = CutoffSweep(tuple(cutoffs), MappingProxyType(values), MappingProxyType(half))
+    return replace(result, sweep=table)
 
 
 def _observations(
     data: IOData, cutoff: float, nd: int, rest: float | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Band-pass filtered observation matrix and force, experiments stacked."""
+) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """Band-pass filtered observation matrix, force and first row of each experiment
+    after the first, experiments stacked."""
     b, a = scipy.signal.butter(BUTTER_ORDER, cutoff, fs=1.0 / data.dt)
     rows, force = [], []
     for part in data.experiments():
@@ -220,7 +339,8 @@ def _observations(
             tau = np.asarray(part.u, dtype=float)
         rows.append(phi)
         force.append(tau)
-    return np.vstack(rows), np.concatenate(force)
+    blocks = tuple(int(b) for b in np.cumsum([len(f) for f in force])[:-1])
+    return np.vstack(rows), np.concatenate(force), blocks
 
 
 def cross_validate(result: AxisParameters, data: IOData) -> float:
@@ -232,16 +352,22 @@ def cross_validate(result: AxisParameters, data: IOData) -> float:
     """
     if data.n_inputs != 1:
         raise DataError(f"cross_validate takes one force input, the data has {data.n_inputs}")
-    phi, tau = _observations(data, result.cutoff_hz, result.decimation, result.v_rest)
+    phi, tau, _ = _observations(data, result.cutoff_hz, result.decimation, result.v_rest)
     names = PARAMETERS if result.v_rest is not None else _SYMMETRIC
     theta = np.array([getattr(result, k) for k in names])
     return float(np.linalg.norm(tau - phi @ theta) / np.linalg.norm(tau))
 
 
 def _least_squares(
-    phi: np.ndarray, tau: np.ndarray, rest: float | None, cutoff: float, nd: int
+    phi: np.ndarray,
+    tau: np.ndarray,
+    blocks: tuple[int, ...],
+    rest: float | None,
+    cutoff: float,
+    nd: int,
+    hac_lags: int | None,
 ) -> AxisParameters:
-    """theta = argmin ||tau - Phi theta|| by QR, its standard errors from R^-1."""
+    """theta = argmin ||tau - Phi theta|| by QR; HAC and textbook standard errors."""
     n, p = phi.shape
     q, r = scipy.linalg.qr(phi, mode="economic")
     sv = np.linalg.svd(r, compute_uv=False)
@@ -255,15 +381,21 @@ def _least_squares(
     resid = tau - phi @ theta
     sigma = float(np.linalg.norm(resid)) / np.sqrt(n - p)
     r_inv = scipy.linalg.solve_triangular(r, np.eye(p))
-    sd = sigma * np.linalg.norm(r_inv, axis=1)
+    sd_ols = sigma * np.linalg.norm(r_inv, axis=1)
+    sd, lags = newey_west(phi, resid, r, lags=hac_lags, blocks=blocks)
     names = PARAMETERS if rest is not None else _SYMMETRIC
     values = dict(zip(names, theta.tolist(), strict=True))
-    std: dict[str, float | None] = dict(zip(names, sd.tolist(), strict=True))
     values.setdefault("coulomb_asymmetry", 0.0)
-    std.setdefault("coulomb_asymmetry", None)
+
+    def by_name(x: np.ndarray) -> MappingProxyType[str, float | None]:
+        given = dict(zip(names, x.tolist(), strict=True))
+        return MappingProxyType({k: given.get(k) for k in PARAMETERS})
+
     return AxisParameters(
         **{k: float(values[k]) for k in PARAMETERS},
-        std=MappingProxyType({k: std[k] for k in PARAMETERS}),
+        std=by_name(sd),
+        std_ols=by_name(sd_ols),
+        hac_lags=lags,
         relative_error=float(np.linalg.norm(resid) / np.linalg.norm(tau)),
         condition_number=float(sv[0] / sv[-1]),
         n_rows=n,

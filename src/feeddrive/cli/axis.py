@@ -19,22 +19,31 @@ from .report import is_stdout, write_json
 
 
 def parameter_table(result: AxisParameters) -> Table:
-    """The parameters, their standard errors and relative standard errors."""
+    """The parameters, their standard errors (HAC and textbook) and the filter sweep."""
+    lags = f", std Newey-West {result.hac_lags} lags" if result.hac_lags else ""
     table = Table(
         title=f"Axis parameters (relative error {100 * result.relative_error:.2f} %, "
-        f"cond {result.condition_number:.3g})"
+        f"cond(Phi) {result.condition_number:.3g}{lags})"
     )
-    for name in ("parameter", "value", "std", "std %", "unit"):
+    sweep = result.sweep
+    swept = "" if sweep is None else f"{min(sweep.cutoff_hz):g}-{max(sweep.cutoff_hz):g} Hz"
+    columns = ["parameter", "value", "std", "std %", "std_ols"]
+    columns += [f"sweep +- ({swept})"] if sweep is not None else []
+    for name in [*columns, "unit"]:
         table.add_column(name, justify="left" if name in ("parameter", "unit") else "right")
     for name in PARAMETERS:
-        sd, rel = result.std[name], result.relative_std(name)
-        table.add_row(
+        sd, rel, ols = result.std[name], result.relative_std(name), result.std_ols.get(name)
+        row = [
             name,
             f"{getattr(result, name):.5g}",
             "-" if sd is None else f"{sd:.3g}",
             "-" if rel is None else f"{100 * rel:.2f}",
-            UNITS[name],
-        )
+            "-" if ols is None else f"{ols:.3g}",
+        ]
+        if sweep is not None:
+            half = sweep.half_range[name]
+            row.append("-" if half is None else f"{half:.3g}")
+        table.add_row(*row, UNITS[name])
     return table
 
 
@@ -56,6 +65,10 @@ def axis(
     asymmetric: Annotated[
         bool, typer.Option("--asymmetric", help="Estimate the Coulomb asymmetry (needs rests).")
     ] = False,
+    hac_lags: Annotated[
+        int | None,
+        typer.Option("--hac-lags", help="Newey-West bandwidth [rows] (Andrews' rule)."),
+    ] = None,
     json_out: Annotated[
         Path | None,
         typer.Option("--json", help="Also write the result as JSON here ('-': stdout)."),
@@ -68,7 +81,7 @@ def axis(
     data = replace(data, u=data.u * force_gain, input_unit="N")
     err = Console(stderr=True)
     err.print(f"axis: {len(data)} samples, dt = {data.dt:g} s, force gain {force_gain:g}")
-    result = identify_axis(data, cutoff_hz=cutoff, asymmetric=asymmetric)
+    result = identify_axis(data, cutoff_hz=cutoff, asymmetric=asymmetric, hac_lags=hac_lags)
     if is_stdout(json_out):
         write_json(result.to_dict(), json_out)
         return
