@@ -313,20 +313,27 @@ def uniform_step(t: np.ndarray, name: str, rtol: float) -> tuple[float, float]:
         raise DataError(
             f"time column {name!r} has {t.shape[0]} sample(s); give dt for so short a record"
         )
-    steps = np.diff(t)
-    nonpos = np.flatnonzero(steps <= 0)
-    if nonpos.size:
-        row = int(nonpos[0]) + 1
+    chunk = 1 << 20  # the checks run in blocks: no temporary of a long record's size
+
+    def first_row(bad: Any) -> int | None:
+        for a in range(0, t.shape[0] - 1, chunk):
+            hit = np.flatnonzero(bad(np.diff(t[a : a + chunk + 1])))
+            if hit.size:
+                return a + int(hit[0]) + 1
+        return None
+
+    row = first_row(lambda s: s <= 0)
+    if row is not None:
         raise DataError(
             f"time column {name!r} does not increase at row {row}: "
             f"t = {float(t[row])!r} after {float(t[row - 1])!r}"
         )
-    typical = float(np.median(steps))
-    off = np.flatnonzero(np.abs(steps - typical) > rtol * typical)
-    if off.size:
-        row = int(off[0]) + 1
+    typical = float(np.median(np.diff(t), overwrite_input=True))
+    row = first_row(lambda s: np.abs(s - typical) > rtol * typical)
+    if row is not None:
         raise DataError(
-            f"time column {name!r} is not uniform at row {row}: step {float(steps[row - 1])!r} s "
-            f"differs from the median step {typical!r} s by more than rtol={rtol:g}"
+            f"time column {name!r} is not uniform at row {row}: step "
+            f"{float(t[row] - t[row - 1])!r} s differs from the median step {typical!r} s by "
+            f"more than rtol={rtol:g}"
         )
     return float((t[-1] - t[0]) / (t.shape[0] - 1)), float(t[0])

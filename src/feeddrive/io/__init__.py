@@ -176,7 +176,12 @@ def _converted(
         factor, si = to_si(unit, column=column)
     except DataError as exc:
         raise DataError(f"{table.path}: {exc}") from None
-    out = values * factor if factor != 1.0 else values
+    out = values
+    if factor != 1.0:
+        if values.flags.writeable and values.flags.owndata:
+            out *= factor  # the loader's own array: no second copy of a large column
+        else:
+            out = values * factor
     out.setflags(write=False)  # the record takes it as it is (no copy)
     return out, si, unit
 

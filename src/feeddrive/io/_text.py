@@ -68,7 +68,7 @@ _COMMENT = ("#", "%")
 SNIFF_LINES = 50
 #: Bytes of the head of the file that the layout is read from.
 HEAD_BYTES = 1 << 18
-_CHUNK = 1 << 24
+_CHUNK = 1 << 22
 
 
 def _decode(path: Path, raw: bytes) -> str:
@@ -216,7 +216,8 @@ def _table(path: Path, layout: _Layout, decimal: str) -> Table:
     names = [n for n in layout.names if n]
     index = {n: j for j, n in enumerate(layout.names) if n}
     comments = layout.sep is None or any(
-        re.search(rb"[\r\n][ \t]*[#%]", chunk) for chunk in _scan(path, layout.offset)
+        (b"#" in chunk or b"%" in chunk) and re.search(rb"(^|[\r\n])[ \t]*[#%]", chunk)
+        for chunk in _scan(path, layout.offset)
     )
 
     def load(wanted: list[str]) -> dict[str, np.ndarray]:
@@ -238,24 +239,41 @@ def _trim(cols: list[np.ndarray], empty: list[np.ndarray]) -> list[np.ndarray]:
         return cols
     blank = np.logical_and.reduce(empty)
     n = len(blank) - (int(np.argmin(blank[::-1])) if not blank.all() else len(blank))
-    return cols if n == len(blank) else [c[:n] for c in cols]
+    if n == len(blank):
+        return cols
+    for c in {id(c): c for c in cols}.values():
+        c.resize(n, refcheck=False)  # in place: the arrays stay their own (no copy later)
+    return cols
 
 
 def _arrow_columns(
     path: Path, layout: _Layout, decimal: str, wanted: list[int]
 ) -> list[np.ndarray] | None:
-    """The columns ``wanted`` (by position) as floats through pyarrow; None if it fails."""
+    """The columns ``wanted`` (by position) as floats through pyarrow; None if it fails.
+
+    The file is parsed in blocks (pyarrow's streaming reader, no other column
+    converted) into arrays sized from the head's bytes per row, grown if
+    need be: the memory is that of the columns read, plus a few blocks.
+    """
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
     keys = [f"c{j}" for j in range(layout.width)]
     use = list(dict.fromkeys(keys[j] for j in wanted))
+    size = path.stat().st_size - layout.offset
     with open(path, "rb") as f:
         f.seek(layout.offset)
+        sample = f.read(1 << 16)
+        rows_in_sample = max(1, sample.count(b"\n") or sample.count(b"\r"))
+        row_bytes = len(sample) / rows_in_sample
+        cap = int(size / row_bytes * 1.05) + 1024
+        out = {k: np.empty(cap) for k in use}
+        n = 0
+        f.seek(layout.offset)
         try:
-            table = pacsv.read_csv(
+            reader = pacsv.open_csv(
                 f,
-                read_options=pacsv.ReadOptions(column_names=keys, block_size=1 << 22),
+                read_options=pacsv.ReadOptions(column_names=keys, block_size=1 << 20),
                 parse_options=pacsv.ParseOptions(delimiter=layout.sep or ","),
                 convert_options=pacsv.ConvertOptions(
                     include_columns=use,
@@ -265,16 +283,22 @@ def _arrow_columns(
                     strings_can_be_null=True,
                     quoted_strings_can_be_null=True,
                 ),
+                memory_pool=pa.system_memory_pool(),  # returns the blocks' memory when done
             )
+            for batch in reader:
+                m = batch.num_rows
+                if n + m > cap:
+                    cap = int((n + m) * 1.5)
+                    for arr in out.values():
+                        arr.resize(cap, refcheck=False)
+                for k in use:
+                    out[k][n : n + m] = batch.column(k).to_numpy(zero_copy_only=False)
+                n += m
         except (pa.ArrowInvalid, pa.ArrowNotImplementedError, UnicodeError):
             return None  # read line by line: that names the row and column at fault
-    arrays = {}
-    for k in use:
-        col = table.column(k)
-        table = table.drop_columns([k])
-        arrays[k] = col.to_numpy()
-        del col
-    cols = [arrays[keys[j]] for j in wanted]
+    for arr in out.values():
+        arr.resize(n, refcheck=False)
+    cols = [out[keys[j]] for j in wanted]
     return _trim(cols, [np.isnan(c) for c in cols])
 
 
