@@ -104,3 +104,61 @@ def test_missing_file_and_unreadable_binary(tmp_path: Path) -> None:
     bad.write_bytes(b"PAR1 not really")
     with pytest.raises(DataError, match="not a readable Parquet file"):
         read(bad, input="u", output="y")
+
+
+def test_hdf5_groups_at_every_depth_are_experiments_named_by_path(tmp_path: Path) -> None:
+    path = tmp_path / "deep.h5"
+    with h5py.File(path, "w") as f:
+        for name, n in (("run0", 20), ("run1", 30), ("deep/run2", 40), ("deep/er/run3", 50)):
+            g = f.create_group(name)
+            g["u"] = np.arange(n, dtype=float)
+            g["y"] = 2.0 * np.arange(n)
+        f.create_group("meta")["note"] = np.arange(3.0)  # no u, y: not an experiment of these
+    parts = read(path, input="u", output="y", dt=0.01)
+    assert isinstance(parts, list)
+    assert sorted((p.experiment, len(p)) for p in parts) == [
+        ("deep/er/run3", 50),
+        ("deep/run2", 40),
+        ("run0", 20),
+        ("run1", 30),
+    ]
+
+
+def test_hdf5_cf_scale_factor_and_offset_are_applied_and_said(tmp_path: Path) -> None:
+    path = tmp_path / "packed.h5"
+    stored = np.array([0, 100, 200, -300, 32767], dtype=np.int16)
+    with h5py.File(path, "w") as f:
+        f["u"] = np.ones(5)
+        f["y"] = stored
+        f["y"].attrs["scale_factor"] = np.float32(0.01)
+        f["y"].attrs["add_offset"] = 1.5
+        f["y"].attrs["_FillValue"] = np.int16(32767)
+    with pytest.raises(DataError, match="column 'y' has a missing value \\(NaN\\) at row 4"):
+        read(path, input="u", output="y", dt=0.1)
+    with h5py.File(path, "r+") as f:
+        del f["y"].attrs["_FillValue"]
+    data = read(path, input="u", output="y", dt=0.1)
+    np.testing.assert_allclose(data.y, stored * np.float32(0.01) + 1.5)
+    assert data.notes == ("y: scale_factor 0.01 and add_offset 1.5 applied",)
+    assert read(path, input="y", output="u", dt=0.1).notes == data.notes
+
+
+@pytest.mark.parametrize(
+    "unit",
+    [
+        b"mm",
+        "mm",
+        np.array(["mm"], dtype=h5py.string_dtype()),
+        np.array([b"mm"]),
+        np.bytes_(b"mm"),
+    ],
+)
+def test_hdf5_unit_attributes_in_their_usual_encodings(tmp_path: Path, unit: object) -> None:
+    path = tmp_path / "units.h5"
+    with h5py.File(path, "w") as f:
+        f["u"] = np.ones(4)
+        f["y"] = np.arange(4.0)
+        f["y"].attrs["units"] = unit
+    data = read(path, input="u", output="y", dt=0.1)
+    assert data.source_units == ("", "mm")
+    np.testing.assert_allclose(data.y, [0, 1e-3, 2e-3, 3e-3])

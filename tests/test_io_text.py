@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -143,3 +144,94 @@ def test_twincat_channels_at_other_instants_are_refused(tmp_path: Path) -> None:
     path = _write(tmp_path, "scope.csv", TWINCAT.replace("2\t1800", "3\t1800"))
     with pytest.raises(DataError, match="channel 'Axis1.ActPos' is sampled at other instants"):
         read(path, input="Axis1.SetVelo", output="Axis1.ActPos")
+
+
+# --- the review's defects (issue 20), each as it was reported -----------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("t;u;y\n0;1,5;2\n1;;3\n", "column 'u' has a missing value (NaN) at row 1"),
+        ("t;u;y\n0;1,5;2\n1;NaN;3\n", "column 'u' has a missing value (NaN) at row 1"),
+        ("t,u,y\n0,1.5,2\n1,,3\n", "column 'u' has a missing value (NaN) at row 1"),
+        ("t;u;y\n0;1,5;2\n;;3\n1;2;3\n", "column 'u' has a missing value (NaN) at row 1"),
+    ],
+)
+def test_missing_values_with_a_decimal_comma_name_column_and_row(
+    tmp_path: Path, text: str, message: str
+) -> None:
+    path = _write(tmp_path, "m.csv", text)
+    with pytest.raises(DataError, match=re.escape(f"{path}: {message}")):
+        read(path, input="u", output="y")
+
+
+def test_empty_rows_at_the_end_and_a_trailing_delimiter_are_read(tmp_path: Path) -> None:
+    scope = _write(tmp_path, "scope.csv", "t;u;y\n0;1,5;2\n1;2,5;3\n;;\n;;\n")
+    data = read(scope, input="u", output="y")
+    np.testing.assert_array_equal(data.u, [1.5, 2.5])
+    bare = _write(tmp_path, "bare.csv", "0;1,5;2;\n1;2,5;3;\n")
+    data = read(bare, input="2", output="3", time="1")
+    np.testing.assert_array_equal(data.u, [1.5, 2.5])
+    assert data.dt == 1.0
+
+
+def test_ragged_rows_are_named_by_data_row(tmp_path: Path) -> None:
+    early = "t;x;y\n0;1;2\n1;1;2;3\n" + "".join(f"{k};{k};{k}\n" for k in range(2, 60))
+    late = "t;x;y\n" + "".join(f"{k};{k};{k}\n" for k in range(100)) + "100;1;2;3\n"
+    for name, text, row in (("early.csv", early, 1), ("late.csv", late, 100)):
+        path = _write(tmp_path, name, text)
+        with pytest.raises(DataError, match=rf"row {row} has 4 cells where the header has 3"):
+            read(path, input="x", output="y")
+
+
+def test_comment_lines_anywhere(tmp_path: Path) -> None:
+    path = _write(tmp_path, "c.csv", "# logger v2\nt,u,y\n# start\n0,1,2\n1,2,3\n%pause\n2,3,4\n")
+    data = read(path, input="u", output="y")
+    np.testing.assert_array_equal(data.y, [2, 3, 4])
+    bad = _write(tmp_path, "cb.csv", "# x\nt,u,y\n# y\n0,1,2\n# z\n1,a,3\n")
+    with pytest.raises(DataError, match="column 'u' has text 'a' at row 1"):
+        read(bad, input="u", output="y")
+
+
+def test_units_in_whitespace_dat_headers(tmp_path: Path) -> None:
+    path = _write(tmp_path, "h.dat", "t [s]  x [mm]   F (kN)\n0 1 2\n0.5 2 3\n1.0 3 4\n")
+    data = read(path, input="F", output="x")
+    assert data.source_units == ("kN", "mm") and data.dt == 0.5
+    np.testing.assert_allclose(data.y, [0.001, 0.002, 0.003])
+
+
+def test_upper_case_units_are_not_milli_or_nano(tmp_path: Path) -> None:
+    path = _write(tmp_path, "u.csv", "t,T [n m],U [MV],I [MA]\n0,1,2,3\n1,2,3,4\n")
+    np.testing.assert_array_equal(read(path, input="U", output="T").y, [1.0, 2.0])  # N m
+    assert read(path, input="U", output="I").u[0] == 2e6
+    shouted = _write(tmp_path, "s.csv", "t,T [NM],U [V]\n0,1,2\n1,2,3\n")
+    with pytest.raises(DataError, match=r"ambiguous unit 'NM': it reads as 'nm' .* or 'Nm'"):
+        read(shouted, input="U", output="T")
+
+
+def test_slash_and_in_headers_and_unit_rows(tmp_path: Path) -> None:
+    path = _write(tmp_path, "w.csv", "t / ms,x / mm,v in m/min\n0,1,60\n1,2,120\n")
+    data = read(path, input="v", output="x")
+    assert data.dt == pytest.approx(1e-3) and data.source_units == ("m/min", "mm")
+    np.testing.assert_allclose(data.u, [1.0, 2.0])
+    rows = _write(tmp_path, "r.csv", "t;x;F\ns;mm;kN\n0;1;2\n1;2;3\n")
+    data = read(rows, input="F", output="x")
+    assert data.source_units == ("kN", "mm") and data.u[0] == 2000.0
+
+
+def test_thousands_or_decimal_comma_and_a_late_decimal_comma(tmp_path: Path) -> None:
+    tsv = _write(tmp_path, "k.tsv", "t\tu\ty\n0\t1,234\t2\n1\t1,456\t3\n")
+    with pytest.raises(DataError, match=r"'1,234' reads as 1.234 .* or 1234 \(thousands"):
+        read(tsv, input="u", output="y")
+    late = "t;u;y\n" + "".join(f"{k};{k};{k}\n" for k in range(60)) + "60;1,5;2\n"
+    data = read(_write(tmp_path, "late.csv", late), input="u", output="y")
+    assert data.u[-1] == 1.5
+
+
+def test_one_row_is_too_short_without_suggesting_resample(tmp_path: Path) -> None:
+    path = _write(tmp_path, "one.csv", "t,u,y\n0,1,2\n")
+    with pytest.raises(DataError) as exc:
+        read(path, input="u", output="y")
+    assert "has 1 sample" in str(exc.value) and "resample" not in str(exc.value)
+    assert len(read(path, input="u", output="y", dt=0.1)) == 1

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import warnings
 
 import numpy as np
@@ -16,6 +17,7 @@ from feeddrive.preprocess import (
     detrend,
     differentiate,
     merge,
+    restore,
     window,
 )
 
@@ -126,3 +128,69 @@ def test_closed_loop_warning_points_to_iv() -> None:
         warnings.simplefilter("error")
         result = check_feedback(open_loop)
     assert not result.closed_loop and result.correlation.shape == (25,)
+
+
+def _trended(offset: float, t0: float = 0.0) -> IOData:
+    """A record with offsets and lines on both signals (what detrend removes)."""
+    base = _record(400, seed=int(offset))
+    t = t0 + base.dt * np.arange(len(base))
+    return IOData(
+        base.u + offset + 0.5 * t, base.y + 2 * offset - 0.3 * t, dt=base.dt, t0=t0,
+        output_name="x", output_unit="m",
+    )
+
+
+TRANSFORMS = {
+    "mean": lambda d: detrend(d, "mean"),
+    "linear": lambda d: detrend(d, "linear"),
+    "diff_y": lambda d: differentiate(d),
+    "diff_u": lambda d: differentiate(d, "input"),
+    "decimate": lambda d: decimate(d, 2),
+    "slice": lambda d: d[20 : len(d) - 20],
+}
+DETRENDS = ("mean", "linear")
+
+
+@pytest.mark.parametrize("merged", [False, True])
+def test_every_chain_of_transforms_is_undone_by_restore(merged: bool) -> None:
+    """restore(chain(x)) is the chain without its detrends applied to the raw x."""
+    a, b = _trended(3.0), _trended(16.0, t0=50.0)
+    for chain in itertools.product(TRANSFORMS, repeat=3):
+        if chain.count("diff_y") > 2:
+            continue  # m/s^2 has no derivative unit here
+        if merged:
+            first, rest = chain[0], chain[1:]
+            if first in DETRENDS:
+                done = merge([TRANSFORMS[first](a), TRANSFORMS[first](b)])
+            else:
+                done = TRANSFORMS[first](merge([a, b]))
+            ref = merge([a, b]) if first in DETRENDS else TRANSFORMS[first](merge([a, b]))
+        else:
+            rest, done, ref = chain, a, a
+        for name in rest:
+            done = TRANSFORMS[name](done)
+            ref = ref if name in DETRENDS else TRANSFORMS[name](ref)
+        back = restore(done)
+        assert back.trend is None and len(back) == len(ref) and back.segments == ref.segments
+        scale = max(1.0, float(np.abs(ref.y).max()), float(np.abs(ref.u).max()))
+        # a removed slope passes the decimation filter as a line but for the filter's
+        # start-up transient at the ends (up to 3e-4 of the signal); offsets pass exactly
+        k = chain.index("linear") if "linear" in chain else 3
+        sloped = "decimate" in chain[k:]
+        tol = (1e-3 if sloped else 1e-10) * scale
+        np.testing.assert_allclose(back.y, ref.y, atol=tol, err_msg=str(chain))
+        np.testing.assert_allclose(back.u, ref.u, atol=tol, err_msg=str(chain))
+
+
+def test_trends_of_the_review() -> None:
+    """differentiate turns a position trend into a velocity; merge keeps each one's trend."""
+    a, b = _trended(3.0), _trended(16.0, t0=50.0)
+    line = detrend(a, "linear").trend
+    v = differentiate(detrend(a, "linear"))
+    assert v.trend.y_offset == line.y_slope and v.trend.y_slope == 0.0
+    assert v.trend.u_offset == line.u_offset  # the input is not differentiated
+    m = merge([detrend(a), detrend(b)])
+    first, second = m.experiment_trends()
+    assert first.y_offset == detrend(a).trend.y_offset
+    assert second.y_offset == detrend(b).trend.y_offset
+    assert [p.trend.y_offset for p in m.experiments()] == [first.y_offset, second.y_offset]

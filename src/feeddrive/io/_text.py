@@ -81,8 +81,8 @@ def _decode(path: Path, raw: bytes) -> str:
 
 
 def _split(line: str, sep: str | None) -> list[str]:
-    if sep is None:
-        return line.split()
+    if sep is None:  # a bracket belongs to the name before it: "t [s]  x [mm]"
+        return _WS_HEADER.findall(line) if "[" in line or "(" in line else line.split()
     return next(csv.reader([line], delimiter=sep), [""])
 
 
@@ -151,8 +151,6 @@ def _layout(path: Path, content: list[tuple[int, int, str]]) -> _Layout:
         if all(not _split(t, sep)[-1].strip() for t in head if len(_split(t, sep)) == width):
             names[-1] = ""  # a delimiter at the end of every line: no column there
         return _Layout(sep, names, {}, content[0][0], width)
-    if sep is None:
-        cells = _WS_HEADER.findall(head[0])
     names, units = [], {}
     for cell in cells:
         name, unit = split_header(cell)

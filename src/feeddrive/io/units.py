@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import re
+from functools import lru_cache
 from types import MappingProxyType
 
 from feeddrive.exceptions import DataError
@@ -170,7 +171,8 @@ def _readings(unit: str, fold: bool) -> list[tuple[str, float, str]]:
     return [(written, factor, si) for (_, si), (written, factor) in out.items()]
 
 
-def parse_unit(unit: str) -> list[tuple[str, float, str]]:
+@lru_cache(maxsize=512)
+def parse_unit(unit: str) -> tuple[tuple[str, float, str], ...]:
     """All readings (written form, factor to SI, SI unit) of ``unit``; empty if none.
 
     Exactly as written first; a unit that does not parse so is matched
@@ -178,8 +180,8 @@ def parse_unit(unit: str) -> list[tuple[str, float, str]]:
     """
     text = unit.strip()
     if text in ("", "-", "1"):
-        return [(text, 1.0, "")]
-    return _readings(text, fold=False) or _readings(text, fold=True)
+        return ((text, 1.0, ""),)
+    return tuple(_readings(text, fold=False) or _readings(text, fold=True))
 
 
 def to_si(unit: str, *, column: str = "") -> tuple[float, str]:
