@@ -91,13 +91,23 @@ def emps() -> Rows:
     model = arx(est, order=2, delay=1)
     fits = _validation_figure("emps", val, model, "EMPS pulse record: qg -> qm, ARX(2, d=1)")
     ref = {"mass": 95.1089, "viscous": 203.5034, "coulomb": 20.3935, "offset": -3.1648}
+    sigma = {"mass": 0.1085, "viscous": 1.146, "coulomb": 0.1012, "offset": 0.0444}  # published
+    sweep = axis.sweep
+    cutoffs = ", ".join(f"{c:g}" for c in sweep.cutoff_hz)
     rows = [
         (
-            f"{k} (published {v:g})",
-            f"{getattr(axis, k):.4g} +- {axis.std[k]:.2g} "
-            f"({100 * (getattr(axis, k) / v - 1):+.2f} %)",
+            f"{k} (published {v:g} +- {sigma[k]:g})",
+            f"{getattr(axis, k):.4g} +- {axis.std[k]:.2g} (Newey-West, {axis.hac_lags} lags; "
+            f"textbook {axis.std_ols[k]:.2g}) ({100 * (getattr(axis, k) / v - 1):+.2f} %)",
         )
         for k, v in ref.items()
+    ]
+    rows += [
+        (
+            f"{k} over cut-offs {cutoffs} Hz (half range)",
+            ", ".join(f"{x:.4g}" for x in sweep.values[k]) + f" (+- {sweep.half_range[k]:.2g})",
+        )
+        for k in ref
     ]
     return rows + [
         ("relative error (published 4.08 %)", f"{100 * axis.relative_error:.2f} %"),
@@ -263,11 +273,33 @@ parameters come from `feeddrive.greybox.identify_axis`, also on the command line
     feeddrive axis ../shared/data/emps/DATA_EMPS.mat --position qm --force vir \\
         --force-gain 35.15065 --json emps_axis.json
 
-Units: mm, um, in, ft, m/min, mm/min, in/min, rpm, deg, rev, N, kN, lbf, N m,
-A, mA, V, mV, s, ms, us and more (`feeddrive.io.UNITS`); an unknown unit is an
-error listing the known ones. Time stamps must increase uniformly (each step
+Units: one grammar, case kept (`feeddrive.io.units`): symbols m, s, N, A, V,
+rad, g, Nm with the prefixes n, u/µ, m, c, k, M, and in, ft, lbf, lb, deg, °,
+rev, min, h, rpm; products (`N m`, `N*m`, `N·m`), one quotient (`m/min`,
+`N s/m`), exponents (`m/s^2`, `m/s2`, `m/s²`); `1/min` is rpm. `N m` is a
+torque and `nm` a length, `MV` megavolt and `mV` millivolt. A unit in capitals
+that does not parse as written is matched without case when that gives one
+reading (`KN`, `RPM`); `NM` (nm or N m) and every other unit read two ways is
+an error listing both readings; an unknown unit is an error listing the
+grammar. Headers carry units as `x [mm]`, `x (mm)`, `x / mm`, `x in mm`, or in
+a unit row under the header. Time stamps must increase uniformly (each step
 within 0.1 % of the median step, `READ_RTOL`); otherwise the error names the
 first bad row, and `resample="linear"` interpolates onto a uniform grid.
+
+Text tables: comment lines (`#`, `%`) anywhere; delimiter `; TAB , |` or
+whitespace sniffed from the first 50 lines by the most common cell count (one
+odd line does not defeat it); decimal comma decided from the whole file, and a
+file whose every comma number could be a thousands group (`1,234`) refused.
+Every failure is one line naming the file, the column and the data row (0 =
+first data row, comments, header and unit row not counted): a ragged row, a
+missing cell (empty or `NaN`; rows empty in every column read at the end of
+the file are dropped, as scope exports pad them), a text cell. Property tests
+(`tests/test_io_tables.py`) generate such tables and check both outcomes.
+
+HDF5 (and MAT v7.3): every group holding datasets, at any depth, is an
+experiment, `record.experiment` its path; CF `scale_factor`/`add_offset` are
+applied and `record.notes` says so; `_FillValue` samples are missing values;
+`unit`/`units` attributes as bytes, str or arrays of one string.
 
 TwinCAT 3 Scope View CSV export, the layout supported ("Timelines: All"): a
 block of `key<TAB>value` lines about the scope, then the channel block in which
@@ -283,13 +315,41 @@ Preprocessing (`feeddrive.preprocess`): `detrend` (mean or line, remembered in
 `data.trend`, so `trend.output(model.simulate(trend.input(u_raw, t)), t)` runs a
 model on raw signals), `window`, `decimate` (scipy.signal.decimate, order-8
 Chebyshev anti-alias filter, zero phase), `differentiate` (position to
-velocity), `merge` (experiments end to end; `data.segments` marks the
-boundaries and `arx`, `order_scan` and `estimate_delay` build no regressor
-across them) and `check_feedback` (warns, pointing to `feeddrive.ident.iv.IV`,
+velocity; the trend becomes the velocity's), `merge` (experiments end to end;
+`data.segments` marks the boundaries and `arx`, `order_scan` and
+`estimate_delay` build no regressor across them; each experiment keeps its own
+trend), `restore` (every experiment's trend added back: `restore(chain(x))` is
+the chain without its detrends applied to `x`, tested for every chain of three
+transforms) and `check_feedback` (warns, pointing to `feeddrive.ident.iv.IV`,
 when the input is correlated with past residuals: closed-loop data such as
 EMPS's `vir`).
 
-Large files: `benchmarks/large_parquet.py` writes a 1e7-row, 4-column Parquet
+Large CSV files: the columns asked for are parsed by pyarrow's streaming CSV
+reader straight into arrays sized from the head of the file; no other column
+is converted. `python benchmarks/bench_read_csv.py` (a 1e7-row, 3-column CSV,
+307 MB; t, u, x parsed, 229 MiB as float64) measured on the 2-core machine
+shared with six other jobs (load average 6-12): read 7.0 s, peak resident
+growth 367 MiB = 1.60 x the parsed columns (pyarrow's own read_csv of the same
+columns in the same run: 8.7 s, 959 MiB). Before this
+reader (commit ffca515): 37.7 s, 3105 MiB = 13.6 x. The 3 s target holds only on a quiet
+machine (the pyarrow baseline alone took 4-9 s under that load).
+
+Axis parameters (`identify_axis`, `feeddrive axis`): `std` is the Newey-West
+(HAC) standard error with Andrews' plug-in bandwidth (`hac_lags`), valid under
+the correlated residuals of the filtered, decimated IDIM rows (EMPS: lag-1
+correlation 0.71); the textbook `std_ols` is kept beside it. Newey-West was
+chosen over a moving-block bootstrap: it is deterministic, computed from the
+QR factor in one pass, and its one free choice (the bandwidth) has a
+published rule, where a bootstrap needs a block length chosen as freely, is
+random and costs hundreds of refits. On an axis with AR(1) force noise it is
+within 3-19 % of the spread over 40 noise draws, where the textbook value is
+5-9 times too small (`tests/test_greybox.py`). Neither covers the filter:
+`sweep` refits at 0.2-2 times the cut-off and reports each parameter's half
+range beside `std` (`--json`: `std`, `std_ols`, `hac_lags`, `filter_sweep`).
+`condition_number` is cond(Phi) (s_max/s_min, as the benchmark publishes it),
+the square root of cond(Phi' Phi) that the order scan reports.
+
+Large Parquet files: `benchmarks/large_parquet.py` writes a 1e7-row, 4-column Parquet
 trace (308 MB) and, in a fresh process, reads two columns with `read` and runs
 `order_scan` over orders 1-4. Measured on the 2-core development machine:
 read 2.0 s, order scan 19 s, peak resident memory 1763 MiB (below 2 GiB; about

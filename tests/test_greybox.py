@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from feeddrive import DataError, IOData, ParameterError
 import scipy.signal
 
+from feeddrive import DataError, IOData, ParameterError
 from feeddrive.greybox import PARAMETERS, cross_validate, identify_axis
 from feeddrive.preprocess import merge
 
@@ -142,7 +141,8 @@ def test_filter_sweep_refits_at_each_cutoff() -> None:
     assert swept.sweep is not None and swept.sweep.cutoff_hz == pytest.approx((40.0, 200.0))
     assert swept.sweep.values["mass"][k] == at_40.mass
     spread = (max(res.sweep.values["viscous"]) - min(res.sweep.values["viscous"])) / 2
-    assert res.sweep.half_range["viscous"] == spread and res.sweep.half_range[
-        "coulomb_asymmetry"
-    ] is None
+    assert (
+        res.sweep.half_range["viscous"] == spread
+        and res.sweep.half_range["coulomb_asymmetry"] is None
+    )
     assert "sweep" in res.summary()

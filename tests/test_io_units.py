@@ -51,7 +51,11 @@ def test_units_read_one_way(unit: str, factor: float, si: str) -> None:
 
 @pytest.mark.parametrize(
     ("unit", "readings"),
-    [("NM", ("'nm' (1e-09 m)", "'Nm' (1 N m)")), ("MM", ("'mm'", "'Mm'")), ("ma", ("'mA'", "'MA'"))],
+    [
+        ("NM", ("'nm' (1e-09 m)", "'Nm' (1 N m)")),
+        ("MM", ("'mm'", "'Mm'")),
+        ("ma", ("'mA'", "'MA'")),
+    ],
 )
 def test_a_unit_read_two_ways_is_an_error_listing_both(unit: str, readings: tuple) -> None:
     with pytest.raises(DataError, match=f"column 'T': ambiguous unit '{unit}'") as exc:

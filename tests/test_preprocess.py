@@ -135,8 +135,12 @@ def _trended(offset: float, t0: float = 0.0) -> IOData:
     base = _record(400, seed=int(offset))
     t = t0 + base.dt * np.arange(len(base))
     return IOData(
-        base.u + offset + 0.5 * t, base.y + 2 * offset - 0.3 * t, dt=base.dt, t0=t0,
-        output_name="x", output_unit="m",
+        base.u + offset + 0.5 * t,
+        base.y + 2 * offset - 0.3 * t,
+        dt=base.dt,
+        t0=t0,
+        output_name="x",
+        output_unit="m",
     )
 
 

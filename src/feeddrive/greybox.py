@@ -193,6 +193,7 @@ class AxisParameters:
 
     def summary(self) -> str:
         """The parameters with their standard errors and relative standard errors, as text."""
+
         def num(x: float | None) -> str:
             return "-" if x is None else f"{x:.4g}"
 
@@ -392,7 +393,11 @@ def _least_squares(
         return MappingProxyType({k: given.get(k) for k in PARAMETERS})
 
     return AxisParameters(
-        **{k: float(values[k]) for k in PARAMETERS},
+        mass=float(values["mass"]),
+        viscous=float(values["viscous"]),
+        coulomb=float(values["coulomb"]),
+        coulomb_asymmetry=float(values["coulomb_asymmetry"]),
+        offset=float(values["offset"]),
         std=by_name(sd),
         std_ols=by_name(sd_ols),
         hac_lags=lags,

@@ -164,12 +164,16 @@ def _cf_number(path: Path, where: str, value: Any) -> float:
 
 def _cf(path: Path, where: str, attrs: Any) -> tuple[float, float, float | None]:
     """(scale_factor, add_offset, fill value or None) of a dataset (CF conventions)."""
-    scale = _cf_number(path, f"{where} scale_factor", attrs["scale_factor"]) if (
-        "scale_factor" in attrs
-    ) else 1.0
-    offset = _cf_number(path, f"{where} add_offset", attrs["add_offset"]) if (
-        "add_offset" in attrs
-    ) else 0.0
+    scale = (
+        _cf_number(path, f"{where} scale_factor", attrs["scale_factor"])
+        if ("scale_factor" in attrs)
+        else 1.0
+    )
+    offset = (
+        _cf_number(path, f"{where} add_offset", attrs["add_offset"])
+        if ("add_offset" in attrs)
+        else 0.0
+    )
     fill = None
     for key in ("_FillValue", "missing_value"):
         if key in attrs:
@@ -186,9 +190,11 @@ def _hdf5_tables(path: Path, f: Any) -> list[Table]:
 
     groups = [("", f)]
     f.visititems(
-        lambda name, obj: groups.append((name, obj))
-        if isinstance(obj, h5py.Group) and not any(p.startswith("#") for p in name.split("/"))
-        else None
+        lambda name, obj: (
+            groups.append((name, obj))
+            if isinstance(obj, h5py.Group) and not any(p.startswith("#") for p in name.split("/"))
+            else None
+        )
     )
     tables = []
     for label, group in groups:
@@ -210,6 +216,8 @@ def _hdf5_tables(path: Path, f: Any) -> list[Table]:
             Table(path, names, units, _hdf5_loader(path, label, header_of), label, notes=notes)
         )
     return tables
+
+
 def _hdf5_loader(
     path: Path, label: str, header_of: dict[str, str]
 ) -> Callable[[list[str]], dict[str, np.ndarray]]:

@@ -52,7 +52,7 @@ import numpy as np
 
 from feeddrive.exceptions import DataError
 from feeddrive.io._table import Table
-from feeddrive.io.units import parse_unit, split_header
+from feeddrive.io.units import split_header
 
 __all__ = ["read_text"]
 
