@@ -159,7 +159,9 @@ def test_tables_read_back_in_si_or_are_refused_at_the_right_cell(
         assert "thousands separator" in message
     elif table["fault"] == "ragged":
         assert f"row {table['row']} has" in message
-    elif table["fault"] == "missing" and " " not in table["raw"].decode("utf-8-sig")[:0]:
-        assert f"column {table['column']!r}" in message and f"row {table['row']}" in message
+    elif table["fault"] == "missing":
+        assert f"column {table['column']!r} has a missing value (NaN) at row {table['row']}" in (
+            message
+        )
     else:  # a text cell
         assert f"column {table['column']!r} has text 'abc' at row {table['row']}" in message

@@ -141,7 +141,10 @@ def read(
     -------
     IOData or list of IOData
         One record, or one per experiment when ``experiment`` is given or the file
-        holds several (HDF5 groups).
+        holds several (HDF5 groups at any depth that hold the columns); each
+        record's ``experiment`` names it (the group's path, or the value of the
+        experiment column) and its ``notes`` say what was done to the samples
+        besides the units (CF ``scale_factor``/``add_offset``).
 
     Raises
     ------
