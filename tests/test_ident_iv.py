@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.signal import lfilter
 
 from feeddrive import (
     ARMAX,
@@ -59,10 +60,18 @@ def test_scan_with_iv_uses_the_iv_models():
     data = record(20.0, "colored")
     with pytest.warns(ConvergenceWarning, match="IV: not converged"):  # orders 1 and 3
         scan = order_scan(data, orders=range(1, 4), method="iv")
-    # the same rows for every order ("skip"): order 2 drops the first sample that order 3 needs
-    np.testing.assert_allclose(scan.models[2].a, IV(order=2, delay=1).fit(data[1:]).model_.a)
+    # the same rows for every order ("skip"): k >= 3 of the whole record, as least squares
+    np.testing.assert_allclose(
+        scan.models[2].a, IV(order=2, delay=1, initial=3).fit(data).model_.a, rtol=1e-12
+    )
     assert scan.method == "iv" and scan.to_dict()["method"] == "iv"
     assert {"prediction_error", "white", "whiteness_statistic"} <= set(scan.table.columns)
+    # IV is judged by its response error (its fixed point is the output-error optimum)
+    g = scan.models[2]
+    miss = (data.y - lfilter(g.b, g.a, data.u))[3:]
+    assert scan.table.at[2, "loss"] == pytest.approx(miss @ miss / miss.size, rel=1e-12)
+    assert scan.losses["aic"] == scan.loss == "response error y - B/A u"
+    assert scan.losses["prediction_error"] == "equation error A y - B u"
 
 
 def test_a_wrong_order_says_it_does_not_converge_and_keeps_the_best_iterate():

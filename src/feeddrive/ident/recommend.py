@@ -8,7 +8,9 @@ A step of a measure from one order to the next is *large* when it is at least
 ``equation_error``, ``response_error``
     The order at the end of the last large fall E(m-1)/E(m); if there is none,
     of the largest fall (the paper: "the largest reduction in the error
-    measures"), if it is clear; else the lowest order.
+    measures"), if it is clear; else the lowest order. For an estimator other
+    than least squares ``equation_error`` judges the loss it minimises (the
+    response error for IV and output error, (A y - B u)/C for ARMAX).
 ``condition_number``
     The order before the last large rise cond(m+1)/cond(m), else before the
     largest, if clear (the paper: "a sharp increase from three to four");
@@ -41,6 +43,11 @@ regressor is rank-deficient.
 
 The recommendation is the order with most verdicts among ``voters``; a tie goes
 to the lower order (parsimony); if no test decides, the lowest order scanned.
+The default voters are every test for least squares and
+:data:`NOISE_VOTERS` for IV, ARMAX and output error: the condition number and
+the determinant ratio are properties of the equation-error regressor A^T A,
+built from the noisy past outputs that these estimators exist to avoid, so
+they are reported but do not vote for them.
 """
 
 from __future__ import annotations
@@ -54,7 +61,14 @@ import pandas as pd
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident.criteria import EXACT_FIT_TOL
 
-__all__ = ["TESTS", "Verdict", "RecommendationRule", "compute_verdicts", "recommend"]
+__all__ = [
+    "TESTS",
+    "NOISE_VOTERS",
+    "Verdict",
+    "RecommendationRule",
+    "compute_verdicts",
+    "recommend",
+]
 
 TESTS = (
     "equation_error",
@@ -69,6 +83,9 @@ TESTS = (
     "fpe",
     "bic",
 )
+
+#: The default voters of a scan by IV, ARMAX or output error: every test but those of A^T A.
+NOISE_VOTERS = tuple(t for t in TESTS if t not in ("condition_number", "determinant_ratio"))
 
 
 @dataclass(frozen=True)
@@ -250,7 +267,11 @@ _COLUMNS = (
 
 
 def compute_verdicts(
-    table: pd.DataFrame, rule: RecommendationRule, output_power: float
+    table: pd.DataFrame,
+    rule: RecommendationRule,
+    output_power: float,
+    loss_column: str = "equation_error",
+    loss_name: str = "equation error",
 ) -> dict[str, Verdict]:
     """Each test's verdict from an order-test table (index: consecutive orders).
 
@@ -266,21 +287,26 @@ def compute_verdicts(
     output_power : float
         Mean squared output over the rows of the sum [output unit^2]: sets the
         exact-fit floor.
+    loss_column, loss_name : str
+        The column of the loss the estimator minimises, which the
+        ``equation_error`` test judges (an order scan by IV, ARMAX or output
+        error passes ``"loss"``), and its name for the reasons.
     """
     missing = [c for c in _COLUMNS if c not in table.columns]
     if missing:
         raise ParameterError(f"the order-test table lacks column(s) {missing}")
     orders = table.index.to_numpy()
     col = {c: table[c].to_numpy(dtype=float) for c in _COLUMNS}
+    own = table[loss_column].to_numpy(dtype=float)
     deficient = _rank_deficient(table["rank"].to_numpy() >= table["n_params"].to_numpy(), orders)
     floor = rule.exact_fit_tol**2 * output_power
     exact = _exact(col["equation_error"], orders, floor)
-    clip = {c: np.maximum(col[c], floor) for c in ("equation_error", "response_error")}
+    clip = {"equation_error": np.maximum(own, floor)}
+    clip["response_error"] = np.maximum(col["response_error"], floor)
     with np.errstate(divide="ignore", invalid="ignore"):
         a_change = np.abs(np.diff(col["a_tilde"])) / np.abs(col["a_tilde"][:-1])
     out = {
-        "equation_error": exact
-        or _error_fall(clip["equation_error"], orders, "equation error", rule),
+        "equation_error": exact or _error_fall(clip["equation_error"], orders, loss_name, rule),
         "response_error": exact
         or _error_fall(clip["response_error"], orders, "response error", rule),
         "condition_number": deficient or _cond_rise(col["condition_number"], orders, rule),

@@ -14,6 +14,12 @@ Rows (the instants k summed in J, eq. (4)) follow ``initial``:
 ``"skip"``
     k = L .. n-1 where L is the largest lag of the fit (for a scan, of its
     largest order): the sum starts where every regressor is measured.
+an integer k0 >= L
+    k = k0 .. n-1, the samples before k0 serving as the regressors' past (and
+    as the run-in of the filters of IV, ARMAX and output error): ``"skip"``
+    with a later start. :func:`feeddrive.ident.order_scan` fits every order
+    of a ``"skip"`` scan with k0 = the largest order's L, so that every order
+    sums the same rows of the same record.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from feeddrive.exceptions import DataError, ExcitationError, ParameterError
 
 __all__ = ["Layout", "Initial", "check_initial", "first_row", "check_data", "n_params"]
 
-Initial = Literal["skip", "zero"]
+Initial = Literal["skip", "zero"] | int
 #: Column kinds of a :class:`Layout`.
 OUTPUT, INPUT = 0, 1
 
@@ -42,9 +48,19 @@ def _check_int(name: str, value: object, low: int) -> int:
 
 
 def check_initial(initial: object) -> Initial:
-    """Return ``initial`` if it is ``"skip"`` or ``"zero"``, else raise ParameterError."""
+    """Return ``initial`` if it is ``"skip"``, ``"zero"`` or an integer >= 0, else raise.
+
+    An integer first row is checked against the fit's largest lag by
+    :func:`first_row`.
+    """
+    if isinstance(initial, int | np.integer) and not isinstance(initial, bool):
+        if initial < 0:
+            raise ParameterError(f"initial == {initial!r}, a first row must be >= 0")
+        return int(initial)
     if initial not in ("skip", "zero"):
-        raise ParameterError(f"initial == {initial!r}, must be 'skip' or 'zero'")
+        raise ParameterError(
+            f"initial == {initial!r}, must be 'skip' or 'zero' (or an integer first row)"
+        )
     return initial  # type: ignore[return-value]
 
 
@@ -119,8 +135,23 @@ class Layout:
 
 
 def first_row(initial: Initial, max_lag: int) -> int:
-    """First instant k of the sum J: 0 for ``"zero"``, ``max_lag`` for ``"skip"``."""
-    return 0 if initial == "zero" else max_lag
+    """First instant k of the sum J: 0 for ``"zero"``, ``max_lag`` for ``"skip"``, or k0.
+
+    Raises
+    ------
+    ParameterError
+        If an integer first row is below ``max_lag`` (its regressor would reach
+        before the record).
+    """
+    if initial == "zero":
+        return 0
+    if initial == "skip":
+        return max_lag
+    if int(initial) < max_lag:
+        raise ParameterError(
+            f"initial == {initial!r}: the first row must be >= the largest lag {max_lag}"
+        )
+    return int(initial)
 
 
 def check_data(data: IOData, initial: Initial, max_lag: int, width: int) -> int:
@@ -142,7 +173,7 @@ def check_data(data: IOData, initial: Initial, max_lag: int, width: int) -> int:
         raise DataError(f"the estimators take one input, the data has {data.n_inputs}")
     if not data.u.any():
         raise ExcitationError(f"input {data.input_name!r} is zero throughout: nothing is excited")
-    if initial == "skip" and np.ptp(data.u) == 0.0:
+    if initial != "zero" and np.ptp(data.u) == 0.0:
         raise ExcitationError(
             f"input {data.input_name!r} is constant ({float(data.u[0])!r}) over the record: "
             "it excites "

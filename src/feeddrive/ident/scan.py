@@ -6,10 +6,18 @@ side gives their equation errors' autocorrelation (the whiteness test) and
 their response errors, a free run their step responses
 (:func:`feeddrive.ident.criteria.error_sums`). With ``method`` other than
 ``"ls"`` each order is fitted by that estimator (IV, ARMAX, output error) on
-the same rows, and the information criteria and the whiteness test use its
-prediction error (for ARMAX (A y - B u)/C, for output error the response
-error) and its number of parameters; the factorisation still gives the
-regressor's condition number, determinant and rank.
+the same rows of the same record (with ``initial="skip"`` every order sums the
+rows of the largest order, the earlier samples serving as its regressors' past
+and its filters' run-in).
+
+Every order test judges a method by the loss the method minimises
+(:data:`LOSSES`): least squares by its equation error A y - B u, IV and output
+error by the response error y - B/A u (IV's fixed point is the output-error
+optimum), ARMAX by its prediction error (A y - B u)/C. The F-test, AIC, FPE,
+BIC and the whiteness test use that loss, and the F-test's degrees of freedom
+and the criteria's parameter counts the method's parameters (ARMAX: A, B and
+C). The factorisation still gives the regressor's condition number,
+determinant and rank.
 """
 
 from __future__ import annotations
@@ -33,12 +41,18 @@ from feeddrive.ident.delay import resolve_delay
 from feeddrive.ident.iv import IV
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.oe import OutputError
-from feeddrive.ident.recommend import RecommendationRule, Verdict, compute_verdicts, recommend
+from feeddrive.ident.recommend import (
+    NOISE_VOTERS,
+    RecommendationRule,
+    Verdict,
+    compute_verdicts,
+    recommend,
+)
 from feeddrive.ident.regressor import Initial, Layout, check_initial, n_params
 from feeddrive.ident.summary import html_table, scan_cells, text_table
 from feeddrive.validate.residuals import autocorrelation, ljung_box, whiteness_limit
 
-__all__ = ["METHODS", "Method", "OrderScan", "order_scan"]
+__all__ = ["LOSSES", "METHODS", "Method", "ON_LOSS", "OrderScan", "order_scan"]
 
 Method = Literal["ls", "iv", "armax", "oe"]
 #: The estimators of :func:`order_scan`: least squares, instrumental variables,
@@ -46,7 +60,18 @@ Method = Literal["ls", "iv", "armax", "oe"]
 METHODS: Mapping[str, type[IV] | type[ARMAX] | type[OutputError] | None] = MappingProxyType(
     {"ls": None, "iv": IV, "armax": ARMAX, "oe": OutputError}
 )
-#: Largest lag and confidence of the whiteness test of the prediction error.
+#: The loss each method minimises, on which its order tests are run.
+LOSSES: Mapping[str, str] = MappingProxyType(
+    {
+        "ls": "equation error A y - B u",
+        "iv": "response error y - B/A u",
+        "armax": "prediction error (A y - B u)/C",
+        "oe": "response error y - B/A u",
+    }
+)
+#: The table's columns computed on the method's loss (:data:`LOSSES`).
+ON_LOSS = ("loss", "f_pvalue", "aic", "fpe", "bic", "whiteness_statistic", "white")
+#: Largest lag and confidence of the whiteness test of the method's loss.
 WHITENESS_LAGS, WHITENESS_CONFIDENCE = 25, 0.99
 
 
@@ -115,32 +140,40 @@ class OrderScan:
     def table(self) -> pd.DataFrame:
         """The order tests, one row per order (index ``order``).
 
-        Columns: ``n_params``, ``rank``; ``equation_error`` and
+        Columns: ``n_params`` (the method's parameters: 2m - d + 1, ARMAX
+        also the m coefficients of C), ``rank``; ``equation_error`` and
         ``response_error`` (mean squared per instant [output unit^2]);
         ``condition_number``, ``determinant`` and ``determinant_ratio``
         (DV(m) = DE(m+1)/DE(m)) of M = A^T A in the data's units;
         ``pole_zero_distance``; ``a_tilde`` [samples]; ``step_change`` (largest
         change of the step response from the previous order, relative to its
-        peak); ``f_pvalue`` (F-test of the previous order against this one);
-        ``prediction_error`` (mean squared one-step prediction error of the
-        method [output unit^2]; the equation error for LS and IV), and on it
+        peak); ``prediction_error`` (mean squared one-step prediction error of
+        the method [output unit^2]: the equation error for LS and IV, (A y -
+        B u)/C for ARMAX, the response error for output error); ``loss``
+        (mean squared loss the method minimises, :data:`LOSSES` [output
+        unit^2]: the prediction error, except for IV its response error), and
+        on it ``f_pvalue`` (F-test of the previous order against this one),
         ``aic``, ``fpe``, ``bic``, ``whiteness_statistic`` and ``white``
-        (portmanteau test, :class:`feeddrive.validate.ResidualAnalysis`).
+        (portmanteau test, :func:`feeddrive.validate.ljung_box`).
+        :attr:`losses` names the error of each column; ``table.attrs["losses"]``
+        holds the same.
         """
         s = {k: self._stats[k].to_numpy() for k in self._stats.columns}
         n = self.n_rows
         v = s["rss"] / n
         pe = s["pe_sse"] / n
+        loss = s["loss_sse"] / n
         logdet = s["log_det"]
         with np.errstate(invalid="ignore", over="ignore"):
             dv = np.append(np.exp(np.diff(logdet)), np.nan)
             det = np.exp(logdet)
         f_p = [math.nan] + [
             criteria.f_pvalue(
-                s["rss"][i - 1], s["rss"][i], s["n_params"][i - 1], s["n_params"][i], n
+                s["loss_sse"][i - 1], s["loss_sse"][i], s["n_params"][i - 1], s["n_params"][i], n
             )
             for i in range(1, v.size)
         ]
+        p = s["n_params"]
         models = [self.models[m] for m in self.orders]
         out = pd.DataFrame(
             {
@@ -158,20 +191,46 @@ class OrderScan:
                 "step_change": s["step_change"],
                 "f_pvalue": f_p,
                 "prediction_error": pe,
-                "aic": [criteria.aic(x, n, p) for x, p in zip(pe, s["n_params"], strict=True)],
-                "fpe": [criteria.fpe(x, n, p) for x, p in zip(pe, s["n_params"], strict=True)],
-                "bic": [criteria.bic(x, n, p) for x, p in zip(pe, s["n_params"], strict=True)],
+                "loss": loss,
+                "aic": [criteria.aic(x, n, k) for x, k in zip(loss, p, strict=True)],
+                "fpe": [criteria.fpe(x, n, k) for x, k in zip(loss, p, strict=True)],
+                "bic": [criteria.bic(x, n, k) for x, k in zip(loss, p, strict=True)],
                 "whiteness_statistic": s["whiteness"],
                 "white": s["white"],
             },
             index=pd.Index(self.orders, name="order"),
         )
+        out.attrs["losses"] = dict(self.losses)
         return out
+
+    @property
+    def loss(self) -> str:
+        """The error the method minimises, on which the F-test, AIC, FPE, BIC and whiteness run."""
+        return LOSSES[self.method]
+
+    @property
+    def losses(self) -> dict[str, str]:
+        """Which error each error-based column of :attr:`table` is computed on."""
+        pe = {
+            "ls": LOSSES["ls"],
+            "iv": LOSSES["ls"],
+            "armax": LOSSES["armax"],
+            "oe": LOSSES["oe"],
+        }[self.method]
+        return {
+            "equation_error": LOSSES["ls"],
+            "response_error": "response error y - B/A u (the free run of the model)",
+            "prediction_error": pe,
+            **{k: self.loss for k in ON_LOSS},
+        }
 
     @cached_property
     def verdicts(self) -> dict[str, Verdict]:
         """Each order test's verdict (order or None) and its one-line reason."""
-        return compute_verdicts(self.table, self.rule, self.output_power)
+        if self.method == "ls":
+            return compute_verdicts(self.table, self.rule, self.output_power)
+        short = " ".join(self.loss.split()[:2])  # "response error", "prediction error"
+        return compute_verdicts(self.table, self.rule, self.output_power, "loss", short)
 
     @cached_property
     def recommendation(self) -> Verdict:
@@ -246,12 +305,15 @@ class OrderScan:
                 "zeros": roots(self.models[m].zeros),
                 **({"c": self.noise[m][1:].tolist()} if m in self.noise else {}),
                 **{k: num(t.at[m, k]) for k in _JSON_STATS},
+                "n_params": int(t.at[m, "n_params"]),
                 "white": bool(t.at[m, "white"]),
             }
             for m in self.orders
         ]
         return {
             "method": self.method,
+            "loss": self.loss,
+            "losses": self.losses,
             "dt": self.data.dt,
             "delay": self.delay,
             "initial": self.initial,
@@ -274,10 +336,18 @@ _JSON_STATS = (
     "determinant_ratio",
     "a_tilde",
     "prediction_error",
+    "loss",
+    "f_pvalue",
     "aic",
     "fpe",
     "bic",
+    "whiteness_statistic",
 )
+
+
+def _default_rule(method: Method) -> RecommendationRule:
+    """Every test votes for least squares; for the others all but those of A^T A."""
+    return RecommendationRule() if method == "ls" else RecommendationRule(voters=NOISE_VOTERS)
 
 
 def _max_lag(n_rows: int) -> int:
@@ -295,9 +365,14 @@ class _Fit:
 
 
 def _fit_order(
-    data: IOData, fac: Factorization, m: int, d: int, initial: Initial, method: Method, hi: int
+    data: IOData, fac: Factorization, m: int, d: int, initial: Initial, method: Method
 ) -> _Fit:
-    """Fit order ``m`` on the scan's rows; the factorisation gives its regressor's statistics."""
+    """Fit order ``m`` on the scan's rows; the factorisation gives its regressor's statistics.
+
+    The method's prediction error (``pe_sse``) and its loss (``loss_sse``, see
+    :data:`LOSSES`) are sums of squares over the scan's rows; for IV and
+    output error the whiteness test runs on the response error.
+    """
     p = n_params(m, d)
     theta, rank = fac.solve(p)
     sv = fac.singular_values(p)
@@ -311,17 +386,21 @@ def _fit_order(
     if estimator is None:
         model = PulseTransferFunction(*fac.layout.polynomials(theta, m), d, dt=data.dt)
         rss = fac.rss(p)
-        return _Fit(model, {**stats, "rss": rss, "pe_sse": rss})
-    # one experiment only (the estimators check it)
-    # the same rows for every order: with "skip", order m starts where order hi does
-    rows_m = data if initial == "zero" else data[hi - m :]
-    est = estimator(order=m, delay=d, initial=initial).fit(rows_m)
-    resid = est.resid_[-fac.n_rows :]  # the method's prediction error
+        return _Fit(model, {**stats, "rss": rss, "pe_sse": rss, "loss_sse": rss})
+    # one experiment only (the estimators check it); every order sums the rows k >= k0
+    # of the whole record, as least squares does, with the samples before as its past
+    rows = initial if initial == "zero" else fac.k0
+    est = estimator(order=m, delay=d, initial=rows).fit(data)
+    resid = est.resid_  # the method's prediction error over the rows
+    own = resid
+    if isinstance(est, IV):  # IV minimises the response error (its fixed point is OE's)
+        own = data.y[fac.k0 :] - est.model_.simulate(data.u)[fac.k0 :]
     stats.update(
         n_params=est.n_params_,
         rank=getattr(est, "rank_", rank),
         pe_sse=float(resid @ resid),
-        whiteness=ljung_box(autocorrelation(resid, _max_lag(fac.n_rows)), resid.size),
+        loss_sse=float(own @ own),
+        whiteness=ljung_box(autocorrelation(own, _max_lag(fac.n_rows)), own.size),
     )
     return _Fit(est.model_, stats, est.c_ if isinstance(est, ARMAX) else None)
 
@@ -375,7 +454,9 @@ def order_scan(
         Start of the sum; ``"skip"`` starts where the largest order's regressor
         is measured, for every order.
     rule : RecommendationRule, optional
-        Thresholds and voters of the recommendation.
+        Thresholds and voters of the recommendation (default: every test
+        votes for ``"ls"``; :data:`~feeddrive.ident.recommend.NOISE_VOTERS`,
+        all but the tests of A^T A, for the other methods).
     method : {"ls", "iv", "armax", "oe"}
         Estimator of every order: equation-error least squares (:class:`ARX`,
         default), :class:`IV`, :class:`ARMAX` (noise order = order) or
@@ -385,6 +466,8 @@ def order_scan(
     -------
     OrderScan
     """
+    if initial not in ("skip", "zero"):
+        raise ParameterError(f"initial == {initial!r}, must be 'skip' or 'zero'")
     initial = check_initial(initial)
     if method not in METHODS:
         raise ParameterError(f"method == {method!r}, must be one of {list(METHODS)}")
@@ -393,7 +476,7 @@ def order_scan(
     d = resolve_delay(data, delay, hi, initial, max_delay=lo)
     Layout.arx(lo, d)  # checks the delay against the lowest order
     fac = Factorization.of(data, Layout.arx(hi, d), initial)
-    fits = [_fit_order(data, fac, m, d, initial, method, hi) for m in orders]
+    fits = [_fit_order(data, fac, m, d, initial, method) for m in orders]
     parts = [part for part in _experiments(data) if len(part) > fac.k0]
     a_t, b_t = _side_by_side([fit.model for fit in fits], hi + 1)
     # every model's equation error (its sum of squares, autocorrelation) and response error
@@ -419,7 +502,7 @@ def order_scan(
         n_rows=fac.n_rows,
         output_power=y_power / fac.n_rows,
         _stats=stats,
-        rule=rule or RecommendationRule(),
+        rule=rule or _default_rule(method),
         method=method,
         noise=MappingProxyType(
             {m: fit.noise for m, fit in zip(orders, fits, strict=True) if fit.noise is not None}

@@ -45,10 +45,11 @@ def scan_cells(scan: OrderScan) -> tuple[list[str], list[tuple[str, list[str]]]]
             [f"{x:.4f}" if np.isfinite(x) else "-" for x in t.pole_zero_distance],
         ),
         ("Step response change", [f"{x:.4f}" if np.isfinite(x) else "-" for x in t.step_change]),
-        ("F-test p-value", [f"{x:.3g}" if np.isfinite(x) else "-" for x in t.f_pvalue]),
-        ("AIC", [f"{x:.2f}" if np.isfinite(x) else "-" for x in t.aic]),
-        ("FPE", [_num(x) for x in t.fpe]),
-        ("BIC", [f"{x:.2f}" if np.isfinite(x) else "-" for x in t.bic]),
+        (f"Loss: {scan.loss} [({uy})^2]", [_num(x) for x in t.loss]),
+        ("F-test p-value (loss)", [f"{x:.3g}" if np.isfinite(x) else "-" for x in t.f_pvalue]),
+        ("AIC (loss)", [f"{x:.2f}" if np.isfinite(x) else "-" for x in t.aic]),
+        ("FPE (loss)", [_num(x) for x in t.fpe]),
+        ("BIC (loss)", [f"{x:.2f}" if np.isfinite(x) else "-" for x in t.bic]),
     ]
     return ["Model order, m", *map(str, scan.orders)], rows
 
