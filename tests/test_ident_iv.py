@@ -10,7 +10,6 @@ from feeddrive import (
     ConvergenceWarning,
     IOData,
     OutputError,
-    RecursiveARMAX,
     arx,
     order_scan,
 )
@@ -81,7 +80,7 @@ def test_a_wrong_order_says_it_does_not_converge_and_keeps_the_best_iterate():
     assert not fit.converged_ and np.abs(fit.model_.poles).max() < 1
 
 
-@pytest.mark.parametrize("estimator", [IV, ARMAX, RecursiveARMAX, OutputError])
+@pytest.mark.parametrize("estimator", [IV, ARMAX, OutputError])
 def test_noise_aware_estimators_take_one_experiment(estimator):
     data = record(20.0, n=1000)
     merged = IOData(data.u, data.y, dt=data.dt, segments=(500,))

@@ -13,6 +13,7 @@ __all__ = [
     "ExcitationError",
     "NotFittedError",
     "ConvergenceWarning",
+    "ExcitationWarning",
 ]
 
 
@@ -38,3 +39,7 @@ class NotFittedError(FeedDriveError, AttributeError):
 
 class ConvergenceWarning(UserWarning):
     """An iterative method stopped before it converged; the best result is returned."""
+
+
+class ExcitationWarning(RuntimeWarning):
+    """A recursive estimator ran through samples that excite part of its regressor too little."""

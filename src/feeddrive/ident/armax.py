@@ -216,10 +216,13 @@ class _ARMAXOptions(Estimator):
     initial: Initial
     noise_order: int | None
 
-    def _setup(self, data: IOData) -> tuple[Initial, int, Layout, int, int]:
+    def _setup(
+        self, data: IOData, one_experiment: bool = True
+    ) -> tuple[Initial, int, Layout, int, int]:
         """(initial, delay, layout of A and B, noise order, first row); checks the data."""
         initial = check_initial(self.initial)
-        check_one_experiment(data, type(self).__name__)
+        if one_experiment:
+            check_one_experiment(data, type(self).__name__)
         nc = check_degree(
             "noise_order", self.order if self.noise_order is None else self.noise_order
         )
@@ -417,30 +420,44 @@ class RecursiveARMAX(_ARMAXOptions):
         self.keep_history = keep_history
 
     def fit(self, data: IOData) -> RecursiveARMAX:
-        """Run the recursion over ``data`` from 0, P = alpha I; return ``self``."""
+        """Run the recursion over ``data`` from 0, P = alpha I; return ``self``.
+
+        A record merged from several experiments restarts the regressor (past
+        outputs, inputs and residuals) at every boundary; the estimate and P
+        carry over.
+        """
         check_recursion(self.alpha, self.forgetting)
-        _, delay, layout, nc, k0 = self._setup(data)
+        _, delay, layout, nc, k0 = self._setup(data, one_experiment=False)
         p = layout.width + nc
         theta = np.zeros(p)
-        resid = np.zeros(len(data))
-        history = np.empty((len(data) - k0 if self.keep_history else 0, p))
-        P = _rels(
-            data.u,
-            data.y,
-            layout.kinds,
-            layout.lags,
-            nc,
-            k0,
-            theta,
-            float(self.alpha) * np.eye(p),
-            float(self.forgetting),
-            resid,
-            history,
-        )
+        P = float(self.alpha) * np.eye(p)
+        every = data.experiments() if data.segments else [data]
+        parts = [part for part in every if len(part) > k0]
+        resids, histories = [], []
+        for part in parts:
+            resid = np.zeros(len(part))
+            history = np.empty((len(part) - k0 if self.keep_history else 0, p))
+            P = _rels(
+                part.u,
+                part.y,
+                layout.kinds,
+                layout.lags,
+                nc,
+                k0,
+                theta,
+                P,
+                float(self.forgetting),
+                resid,
+                history,
+            )
+            resids.append(resid[k0:])
+            histories.append(history)
         theta[layout.width :] = reflect(np.concatenate(([1.0], theta[layout.width :])))[1:]
         self._store(data, layout, delay, theta, k0)
-        self.resid_ = resid[k0:]
+        self.n_rows_ = sum(r.size for r in resids)
+        self.resid_ = np.concatenate(resids)
         self.covariance_ = P
+        history = np.concatenate(histories)
         if self.keep_history:
             self.history_ = history
         return self
