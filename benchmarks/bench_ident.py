@@ -13,7 +13,8 @@ Measured, each as the best of ``--repeat`` runs (the slow baselines once):
 * (c) statsmodels: ``ARDL(y, m, u, m, causal=True)`` of each order, fitted by OLS;
 * reading the data once: ``numpy.load`` of u and y from .npy files (page cache), and
   one pass over them in memory (a sum);
-* recursive least squares, 7 parameters (order 3, delay 0): samples per second.
+* recursive least squares, 7 parameters (order 3, delay 0): samples per second, without
+  forgetting and with forgetting 0.999 (exponential with its trace limit, directional).
 """
 
 from __future__ import annotations
@@ -135,6 +136,15 @@ def main() -> None:
                     print(f"  skipped {name}: {exc} (pip install sysidentpy statsmodels)")
         rls = RecursiveLeastSquares(order=3, delay=0, alpha=1e6)
         t_rls = best_of(lambda: rls.fit(data), args.repeat)
+        t_forget = {
+            mode: best_of(
+                lambda mode=mode: RecursiveLeastSquares(
+                    order=3, delay=0, forgetting=0.999, forgetting_mode=mode
+                ).fit(data),
+                args.repeat,
+            )
+            for mode in ("exponential", "directional")
+        }
     ours = times["feeddrive order_scan 1-10, every test"]
     print(f"{args.samples} samples, orders {ORDERS.start}-{ORDERS.stop - 1}, one thread")
     for name, t in times.items():
@@ -142,6 +152,8 @@ def main() -> None:
         print(f"  {name:<42} {t * 1e3:10.1f} ms   {ratio:8.2f} x feeddrive")
     rate = args.samples / t_rls
     print(f"  recursive least squares, {rls.coef_.size} parameters: {rate:.3g} samples/s")
+    for mode, t in t_forget.items():
+        print(f"  ... with forgetting 0.999, {mode}: {args.samples / t:.3g} samples/s")
 
 
 if __name__ == "__main__":

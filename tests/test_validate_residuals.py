@@ -141,3 +141,22 @@ def test_whiteness_pieces_follow_their_definitions() -> None:
     )
     assert whiteness_limit(4, 0.95) == pytest.approx(stats.chi2.ppf(0.95, 4))
     np.testing.assert_array_equal(autocorrelation(np.zeros(20), 3), np.zeros(3))
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.3])
+def test_portmanteau_about_zero_and_as_statsmodels_with_the_mean_removed(offset: float) -> None:
+    e = np.random.default_rng(21).standard_normal(500) + offset
+    lags = np.arange(1, 11)
+    n = e.size
+    x = e - e.mean()
+    r = np.array([x[lag:] @ x[:-lag] for lag in lags]) / (x @ x)  # statsmodels' acf
+    q_demeaned = ljung_box(autocorrelation(e, 10, demean=True), n)
+    assert q_demeaned == pytest.approx(n * (n + 2) * np.sum(r**2 / (n - lags)), rel=1e-12)
+    q = ljung_box(autocorrelation(e, 10), n)  # about zero: an offset fails the test
+    if offset == 0.0:
+        assert q == pytest.approx(q_demeaned, rel=0.05)
+    else:
+        assert q > whiteness_limit(10, 0.99) > q_demeaned
+    diagnostic = pytest.importorskip("statsmodels.stats.diagnostic")
+    sm = diagnostic.acorr_ljungbox(e, lags=[10])["lb_stat"].iloc[0]
+    assert q_demeaned == pytest.approx(sm, rel=1e-12)

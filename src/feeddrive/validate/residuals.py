@@ -58,18 +58,28 @@ def _correlation(
     return lags, r
 
 
-def autocorrelation(e: FloatArray, max_lag: int) -> FloatArray:
+def autocorrelation(e: FloatArray, max_lag: int, *, demean: bool = False) -> FloatArray:
     """Normalised autocorrelation ``sum_k e[k + l] e[k] / sum_k e[k]^2``, lags ``1..max_lag``.
 
-    Zero where ``e`` has no energy.
+    Zero where ``e`` has no energy. No mean is removed unless ``demean``
+    (then it is that of ``e - mean(e)``, as :func:`statsmodels.tsa.stattools.acf`).
     """
+    if demean:
+        e = e - np.mean(e)
     return _correlation(e, e, max_lag, first_lag=1)[1]
 
 
 def ljung_box(r: FloatArray, n: int) -> float:
     """Ljung-Box ``Q = N (N + 2) sum_l r(l)^2 / (N - l)`` of ``r`` at lags ``1..len(r)``.
 
-    ``r`` is the normalised autocorrelation of ``n`` samples.
+    ``r`` is the normalised autocorrelation of ``n`` samples. The statistic
+    removes no mean by itself: feeddrive's tests pass the correlation of the
+    error about zero (:func:`autocorrelation`), because the one-step
+    prediction error of a right model is zero-mean white noise, and a mean
+    (an offset the model misses) should fail the test rather than be removed
+    before it. ``ljung_box(autocorrelation(e, L, demean=True), e.size)`` is
+    statsmodels' ``acorr_ljungbox(e, lags=[L])["lb_stat"]`` (to rounding,
+    tests/test_validate_residuals.py).
     """
     lags = np.arange(1, len(r) + 1, dtype=np.intp)
     return float(n * (n + 2) * np.sum(r**2 / (n - lags)))
@@ -89,7 +99,9 @@ class ResidualAnalysis:
 
     Built by :func:`residual_analysis`. Correlations are normalised (1 at lag
     zero for the autocorrelation) and use the samples as given, without
-    removing means: detrend measured records before identification.
+    removing means (a mean of the error is a defect of the model the test
+    should see; statsmodels' ``acorr_ljungbox`` removes it, see
+    :func:`ljung_box`): detrend measured records before identification.
 
     Attributes
     ----------
