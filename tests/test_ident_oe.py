@@ -10,6 +10,7 @@ from feeddrive import ConvergenceWarning, IOData, OutputError, PulseTransferFunc
 from feeddrive.cli import app
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident import criteria
+from feeddrive.ident.recommend import NOISE_VOTERS
 from noisy_system import A, B, record
 
 
@@ -90,3 +91,16 @@ def test_cli_identify_methods_keep_the_json_contract(tmp_path, method):
     assert "c" not in d["orders"][0]
     error = np.abs(np.array(d["orders"][0]["a"]) - A[1:]).max()
     assert error > 0.05 if method == "ls" else error < 0.01  # LS is the biased one
+
+
+def test_a_skip_scan_fits_every_order_on_the_rows_of_the_largest():
+    data = record(20.0)
+    scan = order_scan(data, orders=range(1, 4), method="oe")
+    for m in (1, 2):  # the whole record, the sum from k = 3 (order 3's first measured row)
+        fit = OutputError(order=m, delay=1, initial=3).fit(data)
+        np.testing.assert_allclose(scan.models[m].a, fit.model_.a, rtol=1e-12)
+        assert fit.n_rows_ == scan.n_rows == len(data) - 3
+        assert scan.table.at[m, "loss"] == pytest.approx(fit.response_error_, rel=1e-12)
+    assert scan.loss == "response error y - B/A u" and scan.rule.voters == NOISE_VOTERS
+    with pytest.raises(ParameterError, match="first row must be >= the largest lag 2"):
+        OutputError(order=2, delay=1, initial=1).fit(data)

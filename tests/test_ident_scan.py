@@ -232,6 +232,11 @@ def test_json_follows_the_cli_contract() -> None:
     ):
         assert isinstance(third[key], float)
     assert d["orders"][-1]["determinant_ratio"] is None
+    # which loss each test runs on (LS: the equation error, also under its own key)
+    assert d["loss"] == "equation error A y - B u" == d["losses"]["f_pvalue"]
+    assert third["loss"] == third["equation_error"] == third["prediction_error"]
+    assert third["n_params"] == 5 and isinstance(third["f_pvalue"], float)
+    assert d["orders"][0]["f_pvalue"] is None
     assert all(isinstance(v["order"], int) and v["reason"] for v in d["verdicts"].values())
     assert set(d["verdicts"]) | set(d["abstentions"]) == set(scan.verdicts)
 
