@@ -305,7 +305,7 @@ class OrderScan:
                 "zeros": roots(self.models[m].zeros),
                 **({"c": self.noise[m][1:].tolist()} if m in self.noise else {}),
                 **{k: num(t.at[m, k]) for k in _JSON_STATS},
-                "n_params": int(t.at[m, "n_params"]),
+                "n_params": int(t["n_params"].to_numpy()[self.orders.index(m)]),
                 "white": bool(t.at[m, "white"]),
             }
             for m in self.orders
