@@ -15,12 +15,12 @@ from rich.table import Table
 
 from feeddrive.design import DesignSpec
 from feeddrive.design.plant import OutputKind
-from feeddrive.design.report import design_sections
-from feeddrive.design.report import figures_table as design_figures_table
 from feeddrive.design.result import DesignResult, design_and_verify
 from feeddrive.exceptions import DataError, ParameterError
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.report import write_page
+from feeddrive.report.design import design_sections
+from feeddrive.report.design import figures_table as design_figures_table
 from feeddrive.report.html import format_number
 from feeddrive.report.result import IdentificationResult, load_result
 from feeddrive.sim import DriveParams, FeedDrive

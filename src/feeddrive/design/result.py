@@ -29,14 +29,10 @@ from typing import Any
 import numpy as np
 
 from feeddrive.design.analysis import Margins, load_response, margins
-from feeddrive.design.controller import (
-    DesignSpec,
-    DigitalController,
-    Method,
-    proportional,
-    state_feedback,
-)
+from feeddrive.design.controller import DesignSpec, DigitalController, Method
+from feeddrive.design.feedback import state_feedback
 from feeddrive.design.plant import OutputKind, design_plant
+from feeddrive.design.proportional import proportional
 from feeddrive.design.verify import LOAD, MonteCarlo, Verification, monte_carlo, verify
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.sim.drive import FeedDrive

@@ -28,7 +28,6 @@ import pandas as pd
 
 from feeddrive import signals
 from feeddrive.data import IOData
-from feeddrive.design.report import design_sections
 from feeddrive.design.result import DesignResult, design_and_verify
 from feeddrive.ident import OrderScan
 from feeddrive.ident.model import PulseTransferFunction
@@ -41,6 +40,7 @@ from feeddrive.paper import (
     printed_table,
 )
 from feeddrive.plot import Plot, plot_residuals, plot_response
+from feeddrive.report.design import design_sections
 from feeddrive.report.html import Section, Table, write_page
 from feeddrive.report.sections import (
     image,
