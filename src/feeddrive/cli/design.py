@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 from enum import StrEnum
 from pathlib import Path
@@ -13,7 +14,7 @@ from rich.markup import escape
 from rich.progress import Progress
 from rich.table import Table
 
-from feeddrive.design import DesignSpec
+from feeddrive.design import DesignSpec, DesignWarning
 from feeddrive.design.plant import OutputKind
 from feeddrive.design.result import DesignResult, design_and_verify
 from feeddrive.exceptions import DataError, ParameterError
@@ -142,6 +143,14 @@ def design(
         float | None,
         typer.Option("--dt", help="Controller sampling interval [s]; must be the model's."),
     ] = None,
+    strict: Annotated[
+        bool,
+        typer.Option(
+            "--strict",
+            help="Refuse a fragile design (unstable controller, gain margin under 2, phase "
+            "margin under 30 deg, a moved resonance) instead of warning.",
+        ),
+    ] = False,
 ) -> None:
     """Design a digital position controller from an identified model and verify it on the
     nonlinear drive against the proportional baseline."""
@@ -162,7 +171,11 @@ def design(
     if bandwidth is not None:
         spec = replace(spec, bandwidth_fraction=bandwidth)
     err = Console(stderr=True)
-    with Progress(console=err, transient=True) as bar:
+    with (
+        Progress(console=err, transient=True) as bar,
+        warnings.catch_warnings(record=True) as caught,
+    ):
+        warnings.simplefilter("always", DesignWarning)
         task = bar.add_task("robustness check", total=max(monte_carlo, 1))
         res = design_and_verify(
             model,
@@ -174,7 +187,13 @@ def design(
             seed=seed,
             progress=lambda i: bar.update(task, completed=i),
             load_model=load_model(load_json) if load_json is not None else None,
+            strict=strict,
         )
+    for w in caught:
+        if issubclass(w.category, DesignWarning):
+            err.print(f"warning: {escape(str(w.message))}")
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     err.print(figures_table(res))
     predicted = res.predicted_load_peaks
     if predicted is not None:

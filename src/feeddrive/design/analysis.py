@@ -7,6 +7,9 @@ response up to the Nyquist frequency; the sensitivity peak is
 max |1 / (1 + L)|, whose inverse is the shortest distance of L from -1.
 :func:`load_response` predicts a loop's deflection under a cutting-load step
 from the identified models alone (the paper's Table 2 model of the load).
+:func:`robustness_problems` names what a design fails of :data:`GAIN_MARGIN_FLOOR`,
+:data:`PHASE_MARGIN_FLOOR` and a stable controller; :func:`state_feedback
+<feeddrive.design.state_feedback>` warns with it (a ``DesignWarning``).
 """
 
 from __future__ import annotations
@@ -21,7 +24,21 @@ from feeddrive.design.controller import DigitalController
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident.model import PulseTransferFunction
 
-__all__ = ["Margins", "margins", "load_response"]
+__all__ = [
+    "GAIN_MARGIN_FLOOR",
+    "PHASE_MARGIN_FLOOR",
+    "Margins",
+    "load_response",
+    "margins",
+    "robustness_problems",
+]
+
+#: the least gain margin a design may have on its own model (a factor either way)
+GAIN_MARGIN_FLOOR = 2.0
+#: the least phase margin [deg]
+PHASE_MARGIN_FLOOR = 30.0
+#: a controller pole this far outside the unit circle (in |z|) makes it unstable itself
+UNIT_CIRCLE_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -64,6 +81,31 @@ def margins(controller: DigitalController, points: int = 4000) -> Margins:
         peak,
         float(wc) / (2 * math.pi) if wc is not None and math.isfinite(wc) else math.nan,
     )
+
+
+def robustness_problems(controller: DigitalController, m: Margins | None = None) -> list[str]:
+    """What the design fails, one line each: a controller unstable itself (its feedback
+    path C_y has a pole outside the unit circle; a pure integral's pole at 1, to
+    :data:`UNIT_CIRCLE_TOL`, is not), a closed loop unstable on the model,
+    a gain margin (the factor closest to 1, up or down) below :data:`GAIN_MARGIN_FLOOR`,
+    a phase margin below :data:`PHASE_MARGIN_FLOOR`. Empty: none."""
+    m = margins(controller) if m is None else m
+    out = []
+    c_poles = controller.feedback().poles()
+    if c_poles.size and np.max(np.abs(c_poles)) > 1.0 + UNIT_CIRCLE_TOL:
+        out.append(f"the controller itself is unstable (pole |z| {np.max(np.abs(c_poles)):.4g})")
+    loop = ct.feedback(controller.plant.ss, controller.feedback(), sign=1).poles()
+    if np.max(np.abs(loop)) >= 1.0:
+        out.append(f"the loop is unstable on its model (pole |z| {np.max(np.abs(loop)):.4g})")
+    gm = m.gain_margin
+    factor = max(gm, 1.0 / gm) if gm > 0 else 0.0
+    if factor < GAIN_MARGIN_FLOOR:
+        out.append(f"gain margin {gm:.4g} on its model (floor {GAIN_MARGIN_FLOOR:g} either way)")
+    if m.phase_margin < PHASE_MARGIN_FLOOR:
+        out.append(
+            f"phase margin {m.phase_margin:.3g} deg on its model (floor {PHASE_MARGIN_FLOOR:g} deg)"
+        )
+    return out
 
 
 def load_response(

@@ -4,14 +4,17 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict
 
 import control as ct
 import numpy as np
 
+from feeddrive.design.analysis import robustness_problems
 from feeddrive.design.controller import (
     INTEGRAL_PERIODS,
     DesignSpec,
+    DesignWarning,
     DigitalController,
     Method,
     named_controller,
@@ -106,7 +109,10 @@ def state_feedback(
     -----
     DesignWarning
         When the closed loop moves a lightly damped resonance (the design then
-        leans on the model's resonance frequency).
+        leans on the model's resonance frequency), and when the controller is unstable
+        itself or its margins on the model fall below gain 2 or phase 30 deg
+        (:func:`feeddrive.design.analysis.robustness_problems`, named in the message
+        and in ``choices["robustness_problems"]``).
     """
     if method not in ("place", "lq"):
         raise ParameterError(f"method == {method!r}, must be 'place' or 'lq'")
@@ -161,4 +167,13 @@ def state_feedback(
         "k_v": kv,
         "k_a": ka,
     }
-    return DigitalController(ss, method, plant, gains, poles, obs, choices, reference_states=3)
+    controller = DigitalController(
+        ss, method, plant, gains, poles, obs, choices, reference_states=3
+    )
+    problems = robustness_problems(controller)
+    if problems:
+        choices["robustness_problems"] = problems
+        warnings.warn(
+            f"the {method} design is fragile: " + "; ".join(problems), DesignWarning, stacklevel=2
+        )
+    return controller

@@ -8,6 +8,7 @@ from typing import Any
 import control as ct
 import numpy as np
 from scipy import linalg
+from scipy.optimize import linear_sum_assignment
 
 from feeddrive.design.modes import dominant_frequency
 from feeddrive.design.plant import DesignPlant
@@ -32,11 +33,17 @@ def acker(
     if np.linalg.matrix_rank(ct.ctrb(A, B)) < A.shape[0]:
         raise ParameterError(f"{what}: the realization is not {lacks}")
     K = np.atleast_2d(np.real(ct.acker(A, B, poles)))
-    got = np.sort_complex(np.linalg.eigvals(A - B @ K))
-    want = np.sort_complex(np.asarray(poles, dtype=complex))
-    if np.max(np.abs(got - want)) > 1e-4:
+    got = np.linalg.eigvals(A - B @ K)
+    want = np.asarray(poles, dtype=complex)
+    cost = np.abs(want[:, None] - got[None, :])  # each wanted pole paired with a placed one
+    rows, cols = linear_sum_assignment(cost)
+    miss = np.zeros(want.size)
+    miss[rows] = cost[rows, cols]
+    if np.max(miss) > 1e-4:
+        k = int(np.argmax(miss))
         raise ParameterError(
-            f"{what}: pole placement is ill-conditioned (placed {got}, not {want})"
+            f"{what}: pole placement is ill-conditioned (the pole wanted at z = "
+            f"{want[k]:.4g} is placed {miss[k]:.2g} away)"
         )
     return K
 

@@ -21,6 +21,7 @@ peak load deflection predicted from the identified models alone.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -29,11 +30,12 @@ from typing import Any
 import numpy as np
 
 from feeddrive.design.analysis import Margins, load_response, margins
-from feeddrive.design.controller import DesignSpec, DigitalController, Method
+from feeddrive.design.controller import DesignSpec, DesignWarning, DigitalController, Method
 from feeddrive.design.feedback import state_feedback
 from feeddrive.design.plant import OutputKind, design_plant
 from feeddrive.design.proportional import proportional
 from feeddrive.design.verify import LOAD, MonteCarlo, Verification, monte_carlo, verify
+from feeddrive.exceptions import ParameterError
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.sim.drive import FeedDrive
 
@@ -116,6 +118,7 @@ def design_and_verify(
     seed: int = 0,
     progress: Callable[[int], None] | None = None,
     load_model: PulseTransferFunction | None = None,
+    strict: bool = False,
 ) -> DesignResult:
     """Design from ``model``, verify the design and the baseline on ``drive``.
 
@@ -141,7 +144,13 @@ def design_and_verify(
     """
     drive = drive or FeedDrive.paper()
     plant = design_plant(model, output)
-    design = state_feedback(plant, method, spec)
+    with warnings.catch_warnings():
+        if strict:
+            warnings.simplefilter("error", DesignWarning)
+        try:
+            design = state_feedback(plant, method, spec)
+        except DesignWarning as exc:
+            raise ParameterError(f"design refused (strict): {exc}") from None
     baseline = proportional(plant)
     mc = base_mc = None
     if runs:
