@@ -213,3 +213,43 @@ def _stored_row(day: int, resonance_hz: float) -> dict[str, object]:
         "dc_gain": 0.044,
         "friction_n": 300.0,
     }
+
+
+def _bimodal(n: int, seed: int = 0) -> np.ndarray:
+    """m002-y's healthy resonance: 46.05 or 48.5 Hz by the line phase, 0.03 Hz of noise."""
+    rng = np.random.default_rng(seed)
+    upper = rng.random(n) < 0.7
+    upper[:10], upper[10:14] = True, False  # both modes in the baseline, the upper first
+    upper[30:40] = False  # ten days in a row in the lower mode, as on m002-y
+    return np.where(upper, 48.5, 46.05) + 0.03 * rng.standard_normal(n)
+
+
+def test_a_bimodal_baseline_is_two_modes_and_raises_no_alarm() -> None:
+    f = _bimodal(120)
+    trend = trends_of(_frame(f))["a"]
+    assert trend.resonance_modes == pytest.approx([46.05, 48.5], abs=0.05)
+    assert trend.baseline["sigma_hz"] == pytest.approx(Detector().sigma_floor * np.median(f[:14]))
+    assert detect(trends_of(_frame(f))) == []
+    # the single-median baseline of before: days in the other mode read as a 5 % drop
+    one_mode = Detector(mode_gap=0.5)
+    assert [a.kind for a in detect(trends_of(_frame(f), one_mode), one_mode)] == ["stiffness"]
+
+
+def test_a_falling_bimodal_resonance_still_alarms() -> None:
+    f = _bimodal(120)
+    f[50:] *= 1.0 - 0.002 * np.arange(70)  # from day 50, 0.2 % a day
+    alarms = detect(trends_of(_frame(f)))
+    assert [a.kind for a in alarms] == ["stiffness"]
+    assert 51 <= alarms[0].day <= 50 + 25  # 5 % is reached on day 75
+
+
+def test_an_early_alarm_of_the_right_kind_is_a_detection_with_negative_delay() -> None:
+    from feeddrive.fleet.trends import Alarm
+
+    truth = {"worn": [{"axis": "a", "onset_day": 30, "kind": "stiffness"}]}
+    early = [Alarm("a", 25, "stiffness", 1.0, "")]
+    s = score(early, truth, axes={"a"}, days=100)
+    assert s.detected == 1 and s.false_alarms == []
+    other = [Alarm("a", 25, "gain", 1.0, "")]
+    s = score(other, truth, axes={"a"}, days=100)
+    assert s.detected == 0 and len(s.false_alarms) == 1
