@@ -10,16 +10,19 @@ with them,
     u(k)     = u_ff(k) - K (x_hat(k) - x_ref(k)) - K_I x_I(k)
     x_bar(k+1) = A x_hat(k) + B u(k)
     x_I(k+1) = lambda x_I(k) + T (r_t(k) - y(k))          leaky integral, lambda <= 1
-    x_ref = N_x r_t + M_x v_t,          u_ff = (v_t + T_sum a_t) / K_g
+    x_ref = N_x r_t + M_x v_t + P_x a_t,   u_ff = v_t / K_g + k_a a_t
     r_p(k+1) = r_p(k) + T v_r(k)        the planned position
 
 with (r_t, v_t, a_t) the trajectory followed: the planned motion (r_p, v_r,
 a_r) plus the reference model's smoothing of the jumps r - r_p; K_g the
-velocity loop's gain and T_sum its sum of time constants (from the model's
-A-tilde). N_x is the model's state at rest at 1 m and M_x its
-extra state per m/s of a steady ramp, so a planned motion (r_p, the
-integral of the planned velocity) is followed with no error on the model,
-while a jump of the reference (a step, which cannot be followed) is turned
+velocity loop's gain. N_x is the model's state at rest at 1 m, M_x its
+extra state per m/s of a steady ramp and P_x per m/s^2 of a steady
+acceleration, and k_a the input that holds it (near (T_sum - T/2) / K_g, T_sum
+the loop's sum of time constants: v_r is the mean velocity over the interval,
+so the hold's half sample is counted once; :func:`~feeddrive.design.reference.
+acceleration_states`), so a planned motion of constant velocity or constant
+acceleration (r_p, the integral of the planned velocity) is followed with no
+error on the model, while a jump of the reference (a step, which cannot be followed) is turned
 into a trajectory by a critically damped reference model at the loop's
 bandwidth. The integral, leaky by default (:class:`DesignSpec`), acts on the
 error from that trajectory. ``method="place"`` places the closed-loop poles,

@@ -22,7 +22,7 @@ from feeddrive.design.controller import (
 from feeddrive.design.gains import acker, augmented, kalman_gain, lq_gain
 from feeddrive.design.modes import observer_poles, target_poles, warn_resonance, warn_slow_observer
 from feeddrive.design.plant import DesignPlant
-from feeddrive.design.reference import reference_model, reference_states
+from feeddrive.design.reference import acceleration_states, reference_model, reference_states
 from feeddrive.exceptions import ParameterError
 
 __all__ = ["state_feedback"]
@@ -36,6 +36,7 @@ def _assemble(
     M: np.ndarray,
     Nx: np.ndarray,
     Mx: np.ndarray,
+    Px: np.ndarray,
     kv: float,
     ka: float,
     w_m: float,
@@ -67,10 +68,10 @@ def _assemble(
     a_t = row({ip: -w2, im: -w2, im + 1: -2.0 * w_m}, {0: w2, 2: 1.0})
     xh_s = np.hstack([np.eye(n) - M @ C, np.zeros((n, 4))])  # x_hat = xh_s state + xh_i input
     xh_i = np.hstack([np.zeros((n, 3)), M])
-    k_r, k_v = (K @ Nx).item(), (K @ Mx).item() + kv
-    Cu = k_r * r_t[0] + k_v * v_t[0] + ka * a_t[0] - K @ xh_s
+    k_r, k_v, k_a = (K @ Nx).item(), (K @ Mx).item() + kv, (K @ Px).item() + ka
+    Cu = k_r * r_t[0] + k_v * v_t[0] + k_a * a_t[0] - K @ xh_s
     Cu[0, ix] -= K_I
-    Du = k_r * r_t[1] + k_v * v_t[1] + ka * a_t[1] - K @ xh_i
+    Du = k_r * r_t[1] + k_v * v_t[1] + k_a * a_t[1] - K @ xh_i
 
     Phi, Gam = reference_model(w_m, dt)
     Ac, Bc = np.zeros((N, N)), np.zeros((N, 4))
@@ -151,9 +152,11 @@ def state_feedback(
         warn_resonance(plant, obs, choices, "observer")
     Nx, Mx = reference_states(plant)
     kv = 0.0 if spec.feedforward == "none" else 1.0 / plant.velocity_gain
-    ka = plant.lag / plant.velocity_gain if spec.feedforward == "acceleration" else 0.0
+    Px, ka = acceleration_states(plant, Mx)
+    if spec.feedforward != "acceleration":
+        Px, ka = np.zeros_like(Px), 0.0
 
-    ss = _assemble(plant, K, K_I, leak, Mt, Nx, Mx, kv, ka, w_c)
+    ss = _assemble(plant, K, K_I, leak, Mt, Nx, Mx, Px, kv, ka, w_c)
     choices["reference_model_rad_s"] = w_c
 
     choices.update({k: v for k, v in asdict(spec).items() if k != "poles"})
@@ -164,6 +167,7 @@ def state_feedback(
         "observer_gain": Mt[:, 0].tolist(),
         "N_x": Nx.tolist(),
         "M_x": Mx.tolist(),
+        "P_x": Px.tolist(),
         "k_v": kv,
         "k_a": ka,
     }
