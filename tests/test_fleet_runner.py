@@ -309,3 +309,26 @@ def test_cli_errors_are_one_line(tmp_path: Path, monkeypatch, capsys) -> None:
     both = ["fleet", "identify", "x", "--store", "s", "--workers", "1", "--scheduler", "tcp://h:1"]
     result = CliRunner().invoke(app, both)
     assert result.exit_code == 2 and "not both" in result.output
+
+
+def test_the_cluster_start_up_is_shown_apart_from_the_work(tmp_path: Path) -> None:
+    import re
+
+    pattern = str(fleet(**TINY) / "*" / "*.parquet")
+    res = CliRunner().invoke(
+        app, ["fleet", "identify", pattern, "--store", str(tmp_path / "s.sqlite"), "--workers", "1"]
+    )
+    assert res.exit_code == 0, res.output
+    text = " ".join(res.output.split())
+    m = re.search(
+        r"24 identified in ([\d.]+) s \(besides ([\d.]+) s starting the cluster and ([\d.]+) s "
+        r"closing it: ([\d.]+) s in all\)",
+        text,
+    )
+    assert m, text
+    work, start, close, total = map(float, m.groups())
+    assert start > 0 and work + start + close == pytest.approx(total, abs=0.15)
+    here = CliRunner().invoke(
+        app, ["fleet", "identify", pattern, "--store", str(tmp_path / "t.sqlite"), "--workers", "0"]
+    )
+    assert here.exit_code == 0 and "starting the cluster" not in here.output

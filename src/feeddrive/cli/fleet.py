@@ -108,12 +108,18 @@ def identify(
             progress=lambda done, total: bar.update(task, completed=done, total=total),
         )
     retried = f" ({summary.retried} of them stored as failed before)" if retry_failed else ""
+    cluster = ""
+    if summary.startup_seconds or summary.shutdown_seconds:
+        cluster = (
+            f" (besides {summary.startup_seconds:.1f} s starting the cluster and "
+            f"{summary.shutdown_seconds:.1f} s closing it: {summary.seconds:.1f} s in all)"
+        )
     err.print(
         escape(
             f"{summary.files} files: {summary.already_stored} already stored, "
             f"{summary.duplicates} duplicates, {summary.submitted} identified{retried} in "
-            f"{summary.seconds:.1f} s; {summary.stored} rows stored ({summary.failed} failed), "
-            f"{len(summary.lost)} lost"
+            f"{summary.work_seconds:.1f} s{cluster}; {summary.stored} rows stored "
+            f"({summary.failed} failed), {len(summary.lost)} lost"
         ),
         soft_wrap=True,
     )

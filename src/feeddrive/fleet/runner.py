@@ -104,7 +104,12 @@ class RunSummary:
         Records not identified in this run (I/O errors, dead workers, a broken
         cluster), by path, with the reason; not stored, so the next run retries them.
     seconds : float
-        Wall time of the run [s].
+        Wall time of the run [s], everything included.
+    startup_seconds : float
+        Of it, starting the LocalCluster and its client, or connecting to the scheduler
+        [s] (0 without Dask or with a given client).
+    shutdown_seconds : float
+        Of it, closing the LocalCluster this run started [s].
     """
 
     files: int = 0
@@ -117,6 +122,14 @@ class RunSummary:
     failed: int = 0
     lost: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
+    startup_seconds: float = 0.0
+    shutdown_seconds: float = 0.0
+
+    @property
+    def work_seconds(self) -> float:
+        """Wall time of the run without the cluster's start-up and shutdown [s]: hashing,
+        the store's queries, identifying and writing."""
+        return self.seconds - self.startup_seconds - self.shutdown_seconds
 
 
 def find_records(pattern: str) -> list[Path]:
@@ -334,14 +347,18 @@ def identify_records(
         outcomes = _run_here(tasks, order)
     else:
         if client is None:
+            begun = time.perf_counter()
             client, cluster = _start_client(scheduler, workers or os.cpu_count() or 1)
+            summary.startup_seconds = time.perf_counter() - begun
         outcomes = _run_on(client, tasks, order)
     try:
         _consume(outcomes, store, summary, progress, replace_failed=retry_failed)
     finally:
         if cluster is not None:
+            begun = time.perf_counter()
             client.close()
             cluster.close()
+            summary.shutdown_seconds = time.perf_counter() - begun
         summary.seconds = time.perf_counter() - start
     return summary
 
