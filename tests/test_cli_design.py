@@ -136,3 +136,21 @@ def test_bad_input_is_one_line(result_json: Path, tmp_path: Path, edit, extra, w
     assert res.returncode == 1
     assert word in res.stderr and len(res.stderr.strip().splitlines()) == 1
     assert "Traceback" not in res.stderr
+
+
+def test_strict_refuses_a_fragile_design_in_one_line(result_json: Path, tmp_path: Path):
+    # a bandwidth of 0.3 x the resonance: the controller has a pole just outside the circle
+    base = ["design", str(result_json), "--bandwidth", "0.3", "--monte-carlo", "0"]
+    warned = _run_cli(*base, "--json", str(tmp_path / "d.json"))
+    assert warned.returncode == 0, warned.stderr
+    lines = [ln for ln in warned.stderr.splitlines() if ln.startswith("warning:")]
+    assert len(lines) == 1 and "the controller itself is unstable (pole |z| 1.0" in lines[0]
+    doc = json.loads((tmp_path / "d.json").read_text())
+    assert doc["controller"]["choices"]["robustness_problems"]
+    refused = _run_cli(*base, "--strict")
+    assert refused.returncode == 1
+    said = [ln for ln in refused.stderr.splitlines() if ln.strip()]
+    assert len(said) == 1, refused.stderr  # one line, no traceback
+    assert said[0].startswith("feeddrive: error: design refused (strict): the place")
+    assert "controller itself is unstable" in refused.stderr
+    assert _run_cli("design", str(result_json), "--strict", "--monte-carlo", "0").returncode == 0

@@ -191,7 +191,7 @@ def design(
         )
     for w in caught:
         if issubclass(w.category, DesignWarning):
-            err.print(f"warning: {escape(str(w.message))}")
+            err.print(f"warning: {escape(str(w.message))}", soft_wrap=True)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     err.print(figures_table(res))

@@ -5,17 +5,20 @@ of the fleet's log: the stored ``day`` of each record (whole days since the
 fleet's first day, as the record gives it), so a store that holds only part of
 the log keeps every record on its own day. The
 first :attr:`Detector.baseline_days` days give each axis its own baseline:
-the median and the scatter (1.4826 x the median absolute deviation, at least
-:attr:`Detector.sigma_floor` of the median) of its resonance frequency, and
-the medians of its friction and gain. Then:
+the modes of its resonance frequency (:func:`resonance_modes`: the line phase
+at the test's start makes it take one of a few values on most axes) and the
+scatter within them (1.4826 x the median absolute deviation from each value's
+mode, at least :attr:`Detector.sigma_floor` of the median), and the medians of
+its friction and gain. Then:
 
-- **stiffness**: a one-sided CUSUM on the resonance frequency,
-  ``S_k = max(0, S_{k-1} + min((f0 - f_k)/sigma, c) - k)``, alarms when
+- **stiffness**: a one-sided CUSUM on the resonance drop d_k from its mode
+  (:func:`resonance_drops`), ``S_k = max(0, S_{k-1} + min(d_k/sigma, c) - k)``,
+  alarms when
   ``S_k > h`` (:attr:`Detector.cusum_k`, :attr:`Detector.cusum_h`,
   :attr:`Detector.cusum_clip`, in units of the baseline scatter): a falling
   resonance is a softening ball screw. A fast failure alarms sooner on the
-  median of the last :attr:`Detector.window` records: when it is down by more
-  than :attr:`Detector.resonance_drop`;
+  median of the last :attr:`Detector.window` drops: when it exceeds
+  :attr:`Detector.resonance_drop` of the baseline median;
 - **friction**: the median of the last :attr:`Detector.window` records
   against the baseline; alarms when it has risen by more than
   :attr:`Detector.friction_rise`;
