@@ -2,13 +2,18 @@
 
 Data flows one way: simulate -> record -> identify -> test order -> validate ->
 design -> report.
+
+The public names below are loaded on first use (PEP 562), so ``import
+feeddrive`` costs almost nothing and a command pays only for what it uses;
+matplotlib is imported only when something is plotted.
 """
 
 from __future__ import annotations
 
+import importlib
 from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
 
-from feeddrive.data import IOData
 from feeddrive.exceptions import (
     ConvergenceWarning,
     DataError,
@@ -17,28 +22,71 @@ from feeddrive.exceptions import (
     NotFittedError,
     ParameterError,
 )
-from feeddrive.ident import (
-    ARMA,
-    ARMAX,
-    ARX,
-    IV,
-    OrderScan,
-    OutputError,
-    PulseTransferFunction,
-    RecommendationRule,
-    RecursiveARMAX,
-    RecursiveLeastSquares,
-    arx,
-    dds_sequence,
-    estimate_delay,
-    order_scan,
-)
-from feeddrive.validate import compare, residual_analysis
+
+if TYPE_CHECKING:  # the lazily loaded names, for type checkers and editors
+    from feeddrive.data import IOData
+    from feeddrive.ident import (
+        ARMA,
+        ARMAX,
+        ARX,
+        IV,
+        OrderScan,
+        OutputError,
+        PulseTransferFunction,
+        RecommendationRule,
+        RecursiveARMAX,
+        RecursiveLeastSquares,
+        arx,
+        dds_sequence,
+        estimate_delay,
+        order_scan,
+    )
+    from feeddrive.validate import compare, residual_analysis
 
 try:
     __version__ = version("feeddrive")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0"
+
+#: where each lazily loaded public name lives
+_LAZY = {
+    "IOData": "feeddrive.data",
+    **{
+        name: "feeddrive.ident"
+        for name in (
+            "ARMA",
+            "ARMAX",
+            "ARX",
+            "IV",
+            "OrderScan",
+            "OutputError",
+            "PulseTransferFunction",
+            "RecommendationRule",
+            "RecursiveARMAX",
+            "RecursiveLeastSquares",
+            "arx",
+            "dds_sequence",
+            "estimate_delay",
+            "order_scan",
+        )
+    },
+    "compare": "feeddrive.validate",
+    "residual_analysis": "feeddrive.validate",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'feeddrive' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # loaded once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "__version__",

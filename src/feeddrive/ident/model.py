@@ -13,15 +13,17 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 import pandas as pd
 from scipy.signal import lfilter
 
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
+
+if TYPE_CHECKING:  # python-control (it loads matplotlib.pyplot) is imported when used
+    import control
 
 __all__ = ["PulseTransferFunction"]
 
@@ -176,11 +178,15 @@ class PulseTransferFunction:
     # --------------------------------------------------------- conversions
     def to_control(self) -> control.TransferFunction:
         """The model as a python-control ``TransferFunction`` in z with ``dt`` [s]."""
+        import control
+
         return control.tf(self.b, self.a, self.dt)
 
     @classmethod
     def from_control(cls, sys: control.TransferFunction) -> PulseTransferFunction:
         """Build the model from a causal discrete-time SISO python-control system."""
+        import control
+
         tf = control.tf(sys)
         if tf.ninputs != 1 or tf.noutputs != 1:
             raise ParameterError(

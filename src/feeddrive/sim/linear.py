@@ -10,11 +10,14 @@ compared with the truth.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from feeddrive.sim.params import DriveParams
+
+if TYPE_CHECKING:  # python-control (it loads matplotlib.pyplot) is imported when used
+    import control as ct
 
 __all__ = ["LinearDrive", "linearize", "OUTPUTS"]
 
@@ -23,6 +26,7 @@ OUTPUTS = ("x_p", "v_p", "theta_m", "omega_m", "i_a")
 
 def _plant(p: DriveParams) -> ct.StateSpace:
     """Motor and two-mass transmission: inputs v_a [V], F_L [N]; states i, theta, omega, x_p, v_p"""
+    import control as ct
     ar = p.alpha_r
     A = np.zeros((5, 5))
     B = np.zeros((5, 2))
@@ -51,6 +55,7 @@ def _plant(p: DriveParams) -> ct.StateSpace:
 
 def compensator(p: DriveParams) -> ct.TransferFunction:
     """G_cv(s) = Kv (tau1 s + 1)(tau3 s + 1) / ((tau2 s + 1)(tau4 s + 1))."""
+    import control as ct
     num = p.Kv * np.polymul([p.tau1, 1.0], [p.tau3, 1.0])
     den = np.polymul([p.tau2, 1.0], [p.tau4, 1.0])
     return ct.tf(num, den)
@@ -75,6 +80,7 @@ class LinearDrive:
 
     def tf(self, output: str, input: str) -> ct.TransferFunction:
         """Transfer function from ``input`` ('vrv' or 'fl') to ``output`` (see :data:`OUTPUTS`)."""
+        import control as ct
         return ct.ss2tf(self.ss[output, input])
 
     @property
@@ -94,10 +100,12 @@ class LinearDrive:
 
     def poles(self) -> np.ndarray:
         """Poles of the closed velocity loop [rad/s]."""
+        import control as ct
         return ct.poles(self.ss)
 
     def sampled(self, dt: float) -> ct.StateSpace:
         """Zero-order-hold equivalent at sampling interval ``dt`` [s]."""
+        import control as ct
         return ct.sample_system(self.ss, dt, method="zoh")
 
 
@@ -114,6 +122,7 @@ def linearize(params: DriveParams, delay: float | None = None, pade_order: int =
     pade_order : int
         Order of the Pade approximation of the delay.
     """
+    import control as ct
     p = params
     amp = ct.tf([p.K_scr], [1.0])
     if delay:

@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from feeddrive.exceptions import DataError
 from feeddrive.sim.params import DriveParams
+from feeddrive.sim.writer import write_columns
 
 __all__ = ["SimRecord", "UNITS", "CONTRACT_COLUMNS"]
 
@@ -97,16 +97,9 @@ class SimRecord:
         return pd.DataFrame({"t": self.t, **self.columns})
 
     def write(self, path: str | Path, columns: tuple[str, ...] | None = None) -> Path:
-        """Write the record as CSV or Parquet (by suffix); ``columns`` picks and orders them."""
-        path = Path(path)
-        frame = self.to_frame()
-        if columns is not None:
-            frame = frame[list(columns)]
-        suffix = path.suffix.lower()
-        if suffix == ".csv":
-            frame.to_csv(path, index=False, float_format="%.10g")
-        elif suffix in (".parquet", ".pq"):
-            frame.to_parquet(path, index=False)
-        else:
-            raise DataError(f"{path}: unknown suffix {suffix!r}, write .csv or .parquet")
-        return path
+        """Write the record as CSV or Parquet (by suffix); ``columns`` picks and orders them.
+
+        Written through pyarrow (:func:`feeddrive.sim.writer.write_columns`).
+        """
+        names = ("t", *self.columns) if columns is None else columns
+        return write_columns(path, {name: self[name] for name in names})
