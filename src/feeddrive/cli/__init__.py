@@ -14,6 +14,7 @@ from feeddrive.exceptions import FeedDriveError
 from . import (
     axis,  # noqa: E402,F401
     design,  # noqa: E402,F401
+    drive,  # noqa: E402,F401
     fleet,  # noqa: E402,F401
     identify,  # noqa: E402,F401
     paper,  # noqa: E402,F401

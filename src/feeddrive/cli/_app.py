@@ -2,18 +2,37 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import typer
+
+#: how every (sub)command's help is shown: plain text, so units such as "[s]"
+#: are printed and not read as rich markup
+HELP_SETTINGS: dict[str, Any] = {
+    "rich_markup_mode": None,
+    "pretty_exceptions_show_locals": False,
+    "pretty_exceptions_enable": False,
+}
 
 app = typer.Typer(
     name="feeddrive",
-    help="Identify, validate and control machine-tool feed drives.",
     no_args_is_help=True,
-    pretty_exceptions_show_locals=False,
-    pretty_exceptions_enable=False,
     add_completion=False,
+    **HELP_SETTINGS,
 )
 
 
 @app.callback()
 def _root() -> None:
-    """Identify, validate and control machine-tool feed drives."""
+    """Identify, validate and control machine-tool feed drives.
+
+    Every command has its own help, with an example: feeddrive COMMAND --help.
+
+    Example:
+
+    \b
+      feeddrive simulate --signal step --samples 100 --out step.csv
+      feeddrive identify step.csv --input vrv --output v_p --orders 2-6 \\
+        --delay 2 --initial zero --json result.json
+      feeddrive report result.json --out report
+    """

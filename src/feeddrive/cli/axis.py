@@ -4,22 +4,25 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
 from feeddrive.exceptions import DataError
-from feeddrive.greybox import PARAMETERS, UNITS, AxisParameters, identify_axis
-from feeddrive.io import read
 
 from ._app import app
+
+if TYPE_CHECKING:
+    from feeddrive.greybox import AxisParameters
 from .report import is_stdout, write_json
 
 
 def parameter_table(result: AxisParameters) -> Table:
     """The parameters, their standard errors and relative standard errors."""
+    from feeddrive.greybox import PARAMETERS, UNITS
+
     table = Table(
         title=f"Axis parameters (relative error {100 * result.relative_error:.2f} %, "
         f"cond {result.condition_number:.3g})"
@@ -42,16 +45,25 @@ def parameter_table(result: AxisParameters) -> Table:
 def axis(
     file: Annotated[Path, typer.Argument(help="Trace file (CSV, Parquet, MAT, HDF5, .dat).")],
     position: Annotated[str, typer.Option("--position", help="Position column [m or rad].")],
-    force: Annotated[str, typer.Option("--force", help="Force column (times --force-gain).")],
+    force: Annotated[
+        str, typer.Option("--force", help="Force column [N, or its unit times --force-gain].")
+    ],
     force_gain: Annotated[
-        float, typer.Option("--force-gain", help="Gain from the force column to N, e.g. N/V.")
+        float,
+        typer.Option(
+            "--force-gain", help="Gain from the force column to N [N per column unit, e.g. N/V]."
+        ),
     ] = 1.0,
     time: Annotated[
-        str | None, typer.Option("--time", help="Time column (default: 't' or 'time').")
+        str | None,
+        typer.Option(
+            "--time", help="Time column [s, or its header's unit] (default: 't' or 'time')."
+        ),
     ] = None,
     dt: Annotated[float | None, typer.Option("--dt", help="Sampling interval [s].")] = None,
     cutoff: Annotated[
-        float | None, typer.Option("--cutoff", help="Position filter cut-off [Hz] (fs/10).")
+        float | None,
+        typer.Option("--cutoff", help="Position filter cut-off [Hz] (default: fs/10)."),
     ] = None,
     asymmetric: Annotated[
         bool, typer.Option("--asymmetric", help="Estimate the Coulomb asymmetry (needs rests).")
@@ -61,7 +73,17 @@ def axis(
         typer.Option("--json", help="Also write the result as JSON here ('-': stdout)."),
     ] = None,
 ) -> None:
-    """Estimate mass, viscous and Coulomb friction and offset by the inverse dynamic model."""
+    """Estimate mass, viscous and Coulomb friction and offset by the inverse dynamic model.
+
+    Example:
+
+    \b
+      feeddrive axis trace.csv --position x --force f --force-gain 100 \\
+        --json axis.json
+    """
+    from feeddrive.greybox import identify_axis
+    from feeddrive.io import read
+
     data = read(file, input=force, output=position, time=time, dt=dt)
     if isinstance(data, list):
         raise DataError(f"{file}: holds {len(data)} experiments; axis reads files of one")

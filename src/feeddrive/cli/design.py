@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -13,20 +13,18 @@ from rich.markup import escape
 from rich.progress import Progress
 from rich.table import Table
 
-from feeddrive.design import DesignSpec
-from feeddrive.design.plant import OutputKind
-from feeddrive.design.report import design_sections
-from feeddrive.design.report import figures_table as design_figures_table
-from feeddrive.design.result import DesignResult, design_and_verify
 from feeddrive.exceptions import DataError, ParameterError
-from feeddrive.ident.model import PulseTransferFunction
-from feeddrive.report import write_page
-from feeddrive.report.html import format_number
-from feeddrive.report.result import IdentificationResult, load_result
-from feeddrive.sim import DriveParams, FeedDrive
 
 from ._app import app
+from .drive import chosen_drive, drive_option
 from .report import output_folder, write_json
+
+if TYPE_CHECKING:
+    from feeddrive.design.plant import OutputKind
+    from feeddrive.design.result import DesignResult
+    from feeddrive.ident.model import PulseTransferFunction
+    from feeddrive.report.result import IdentificationResult
+    from feeddrive.sim import FeedDrive
 
 
 class DesignMethod(StrEnum):
@@ -66,6 +64,8 @@ def output_kind(result: IdentificationResult, given: Output) -> OutputKind:
 def result_drive(result: IdentificationResult) -> FeedDrive:
     """The drive a result names under ``"drive": {"params": {...}, "amplifier": ...}``,
     else the paper preset."""
+    from feeddrive.sim import DriveParams, FeedDrive
+
     named = result.raw.get("drive")
     if not named:
         return FeedDrive.paper()
@@ -79,6 +79,8 @@ def result_drive(result: IdentificationResult) -> FeedDrive:
 
 
 def _cell(value: str | float | int | None) -> str:
+    from feeddrive.report.html import format_number
+
     if value is None:
         return "-"
     return escape(value) if isinstance(value, str) else format_number(value)
@@ -86,12 +88,16 @@ def _cell(value: str | float | int | None) -> str:
 
 def load_model(path: Path) -> PulseTransferFunction:
     """The recommended model of a load identification (F_L to slide position)."""
+    from feeddrive.report.result import load_result
+
     loaded = load_result(path)
     return loaded.models[loaded.recommended_order]
 
 
 def figures_table(res: DesignResult) -> Table:
     """Baseline and design figures as a rich table: the page's table, as the terminal shows it."""
+    from feeddrive.design.report import figures_table as design_figures_table
+
     page = design_figures_table(
         res.design_run.figures, res.baseline_run.figures, "Closed loop on the nonlinear drive"
     )
@@ -107,13 +113,14 @@ def figures_table(res: DesignResult) -> Table:
 def design(
     result: Annotated[Path, typer.Argument(help="Result JSON of 'feeddrive identify --json'.")],
     order: Annotated[
-        int | None, typer.Option("--order", help="Model order (default: the recommended one).")
+        int | None, typer.Option("--order", help="Model order [-] (default: the recommended one).")
     ] = None,
     method: Annotated[
         DesignMethod, typer.Option("--method", help="Pole placement or LQ.")
     ] = DesignMethod.place,
     monte_carlo: Annotated[
-        int, typer.Option("--monte-carlo", help="Perturbed drives of the robustness check.")
+        int,
+        typer.Option("--monte-carlo", help="Perturbed drives of the robustness check [drives]."),
     ] = 100,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the robustness check.")] = 0,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for report.html.")] = None,
@@ -125,7 +132,9 @@ def design(
     ] = Output.auto,
     bandwidth: Annotated[
         float | None,
-        typer.Option("--bandwidth", help="Dominant frequency as a fraction of the resonance."),
+        typer.Option(
+            "--bandwidth", help="Dominant frequency as a fraction of the resonance [-]."
+        ),
     ] = None,
     load_json: Annotated[
         Path | None,
@@ -142,9 +151,28 @@ def design(
         float | None,
         typer.Option("--dt", help="Controller sampling interval [s]; must be the model's."),
     ] = None,
+    drive_file: Annotated[
+        Path | None, drive_option("the result's drive, else the paper preset")
+    ] = None,
 ) -> None:
     """Design a digital position controller from an identified model and verify it on the
-    nonlinear drive against the proportional baseline."""
+    nonlinear drive against the proportional baseline.
+
+    The drive is the one the result names, else the paper preset, or --drive.
+    A progress bar on stderr follows the Monte Carlo robustness check.
+
+    Example:
+
+    \b
+      feeddrive design result.json --monte-carlo 20 --out design --json design.json
+      feeddrive design result.json --drive mydrive.toml --method lq
+    """
+    from feeddrive.design import DesignSpec
+    from feeddrive.design.report import design_sections
+    from feeddrive.design.result import design_and_verify
+    from feeddrive.report import write_page
+    from feeddrive.report.result import load_result
+
     if monte_carlo < 0:
         raise ParameterError(f"--monte-carlo {monte_carlo}: give a number of drives >= 0")
     loaded = load_result(result)
@@ -169,7 +197,7 @@ def design(
             output=output_kind(loaded, output),
             method=method.value,  # type: ignore[arg-type]
             spec=spec,
-            drive=result_drive(loaded),
+            drive=chosen_drive(drive_file) if drive_file is not None else result_drive(loaded),
             runs=monte_carlo,
             seed=seed,
             progress=lambda i: bar.update(task, completed=i),

@@ -12,22 +12,16 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from feeddrive.exceptions import DataError
-from feeddrive.fleet.daily import METHOD, ORDER
-from feeddrive.fleet.generate import generate as generate_fleet
-from feeddrive.fleet.page import write_trends_page
-from feeddrive.fleet.runner import find_records, identify_records
-from feeddrive.fleet.store import Store
-from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
 
-from ._app import app
+from ._app import HELP_SETTINGS, app
+from .drive import drive_option
 from .report import is_stdout, output_folder, write_json
 
 fleet_app = typer.Typer(
     name="fleet",
     help="Re-identify a fleet of axes day by day; find the worn ones.",
     no_args_is_help=True,
-    pretty_exceptions_show_locals=False,
-    pretty_exceptions_enable=False,
+    **HELP_SETTINGS,
 )
 app.add_typer(fleet_app, name="fleet")
 
@@ -45,12 +39,29 @@ def _progress(err: Console, what: str) -> Progress:
 
 @fleet_app.command()
 def generate(
-    machines: Annotated[int, typer.Option("--machines", min=1, help="Machines (3 axes each).")],
-    days: Annotated[int, typer.Option("--days", min=1, help="Days of daily tests.")],
+    machines: Annotated[int, typer.Option("--machines", min=1, help="Machines [-] (3 axes each).")],
+    days: Annotated[int, typer.Option("--days", min=1, help="Days of daily tests [days].")],
     out: Annotated[Path, typer.Option("--out", help="Folder for the records and truth.json.")],
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the fleet.")] = 0,
+    drive_file: Annotated[
+        Path | None, drive_option("the SCR axis, preset scr-axis; its parameters are the base axis")
+    ] = None,
 ) -> None:
-    """Simulate N machines x 3 axes, some wearing, each logging its daily test as Parquet."""
+    """Simulate N machines x 3 axes, some wearing, each logging its daily test as Parquet.
+
+    Every axis is the base axis (--drive, else the SCR axis) with its mass,
+    stiffness, friction and tachometer perturbed; the daily tests run on the
+    SCR converter (the one the detection thresholds were measured on).
+
+    Example:
+
+    \b
+      feeddrive fleet generate --machines 28 --days 120 --out fleet
+    """
+    from feeddrive.fleet.generate import generate as generate_fleet
+    from feeddrive.sim.drivefile import load_drive
+
+    base = load_drive(drive_file).params if drive_file is not None else None
     err = Console(stderr=True)
     with _progress(err, "generate") as bar:
         task = bar.add_task("generate", total=machines * 3 * days)
@@ -59,6 +70,7 @@ def generate(
             days,
             out,
             seed=seed,
+            base=base,
             progress=lambda done, _: bar.update(task, completed=done),
         )
     worn = fleet.truth()["worn"]
@@ -78,10 +90,15 @@ def identify(
     workers: Annotated[
         int | None,
         typer.Option(
-            "--workers", min=0, help="LocalCluster worker processes (default: CPUs; 0: no Dask)."
+            "--workers",
+            min=0,
+            help="LocalCluster worker processes [-] (default: CPUs; 0: no Dask).",
         ),
     ] = None,
-    order: Annotated[int, typer.Option("--order", min=2, help="Model order of the step.")] = ORDER,
+    order: Annotated[
+        int | None,
+        typer.Option("--order", min=2, help="Model order of the step [-] (default: the daily's)."),
+    ] = None,
     retry_failed: Annotated[
         bool,
         typer.Option(
@@ -90,7 +107,18 @@ def identify(
         ),
     ] = False,
 ) -> None:
-    """Identify every record not yet stored, in parallel, one row per record in the store."""
+    """Identify every record not yet stored, in parallel, one row per record in the store.
+
+    Example:
+
+    \b
+      feeddrive fleet identify 'fleet/**/*.parquet' --store fleet.sqlite --workers 2
+    """
+    from feeddrive.fleet.daily import METHOD, ORDER
+    from feeddrive.fleet.runner import find_records, identify_records
+    from feeddrive.fleet.store import Store
+
+    order = ORDER if order is None else order
     if scheduler is not None and workers is not None:
         raise typer.BadParameter("give --scheduler or --workers, not both")
     err = Console(stderr=True)
@@ -156,7 +184,17 @@ def trends(
         typer.Option("--truth", help="truth.json of a generated fleet: score the alarms."),
     ] = None,
 ) -> None:
-    """Per-axis trends, drift detection, alarms ranked by urgency (and a report page)."""
+    """Per-axis trends, drift detection, alarms ranked by urgency (and a report page).
+
+    Example:
+
+    \b
+      feeddrive fleet trends --store fleet.sqlite --json alarms.json --out report
+    """
+    from feeddrive.fleet.page import write_trends_page
+    from feeddrive.fleet.store import Store
+    from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
+
     source = Store(store)
     detector = Detector()
     series = trends_of(source.frame(), detector)

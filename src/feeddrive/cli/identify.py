@@ -4,19 +4,17 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from feeddrive import io as fio
-from feeddrive.ident import OrderScan, order_scan
-from feeddrive.ident.summary import scan_cells
-from feeddrive.preprocess import merge
-
 from ._app import app
+
+if TYPE_CHECKING:
+    from feeddrive.ident import OrderScan
 from .report import is_stdout, write_json
 
 
@@ -55,6 +53,8 @@ def parse_delay(text: str) -> int | Literal["auto"]:
 
 def scan_table(scan: OrderScan) -> Table:
     """The order tests as a rich table, laid out like the paper's Table 1."""
+    from feeddrive.ident.summary import scan_cells
+
     header, rows = scan_cells(scan)
     names = f"{scan.data.input_name} -> {scan.data.output_name}"
     title = f"Order tests ({scan.method}), {names}, delay {scan.delay}, initial={scan.initial!r}"
@@ -82,13 +82,17 @@ def verdict_table(scan: OrderScan) -> Table:
 @app.command()
 def identify(
     file: Annotated[Path, typer.Argument(help="Record: CSV, Parquet, MAT, HDF5, .dat.")],
-    input: Annotated[str, typer.Option("--input", help="Input column.")],
-    output: Annotated[str, typer.Option("--output", help="Output column.")],
+    input: Annotated[
+        str, typer.Option("--input", help="Input column (unit from its header, else SI).")
+    ],
+    output: Annotated[
+        str, typer.Option("--output", help="Output column (unit from its header, else SI).")
+    ],
     dt: Annotated[
         float | None, typer.Option("--dt", help="Sampling interval [s] (default: the 't' column).")
     ] = None,
     orders: Annotated[
-        str, typer.Option("--orders", help="Orders to scan: 'lo-hi' or one.")
+        str, typer.Option("--orders", help="Orders to scan [-]: 'lo-hi' or one.")
     ] = "1-10",
     delay: Annotated[
         str, typer.Option("--delay", help="Input delay d [samples] (b_0..b_{d-1} zero) or 'auto'.")
@@ -108,7 +112,19 @@ def identify(
         Path | None, typer.Option("--json", help="Also write the scan as JSON here ('-': stdout).")
     ] = None,
 ) -> None:
-    """Fit pulse transfer functions of several orders, run the order tests, recommend an order."""
+    """Fit pulse transfer functions of several orders, run the order tests, recommend an order.
+
+    Example:
+
+    \b
+      feeddrive simulate --signal step --samples 100 --out step.csv
+      feeddrive identify step.csv --input vrv --output v_p --orders 2-6 \\
+        --delay 2 --initial zero --json result.json
+    """
+    from feeddrive import io as fio
+    from feeddrive.ident import order_scan
+    from feeddrive.preprocess import merge
+
     scan_orders, scan_delay = parse_orders(orders), parse_delay(delay)
     data = fio.read(file, input=input, output=output, dt=dt)
     if isinstance(data, list):  # one record per experiment: fitted together, never across

@@ -2,22 +2,29 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from feeddrive.ident import OrderScan
-from feeddrive.paper import EXPERIMENTS, Experiment, comparison, printed_recommendation
+from ._app import HELP_SETTINGS, app
 
-from ._app import app
+if TYPE_CHECKING:
+    from feeddrive.ident import OrderScan
+    from feeddrive.paper import Experiment
 
-paper_app = typer.Typer(help="Reproduce the paper's results.", no_args_is_help=True)
+paper_app = typer.Typer(
+    help="Reproduce the paper's results.", no_args_is_help=True, **HELP_SETTINGS
+)
 app.add_typer(paper_app, name="paper")
 
 
 def comparison_table(exp: Experiment, scan: OrderScan) -> Table:
     """Our order tests beside the paper's, one column pair per order, as a rich table."""
+    from feeddrive.paper import comparison
+
     header, rows = comparison(exp, scan)
     title = (
         f"Table {exp.key[-1]}: {exp.title}, delay {exp.delay}, initial='zero' - "
@@ -34,7 +41,15 @@ def comparison_table(exp: Experiment, scan: OrderScan) -> Table:
 
 @paper_app.command("tables")
 def tables() -> None:
-    """Identify both experiments on the paper preset and print each table beside the paper's."""
+    """Identify both experiments on the paper preset and print each table beside the paper's.
+
+    Example:
+
+    \b
+      feeddrive paper tables
+    """
+    from feeddrive.paper import EXPERIMENTS, printed_recommendation
+
     out = Console(width=220)
     for exp in EXPERIMENTS:
         scan = exp.scan()

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any, cast
+from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import typer
 
-from feeddrive import io
-from feeddrive.data import IOData
 from feeddrive.exceptions import DataError
-from feeddrive.report import write_page
-from feeddrive.report.result import IdentificationResult, load_result, result_report
 
 from ._app import app
+
+if TYPE_CHECKING:
+    from feeddrive.data import IOData
+    from feeddrive.report.result import IdentificationResult
 
 
 def output_folder(path: Path) -> Path:
@@ -53,12 +53,14 @@ def read_data(result: IdentificationResult) -> IOData | None:
         why = "names no data file" if path is None else f"names {path}, which does not exist"
         typer.echo(f"feeddrive: note: {result.path.name} {why}; page without validation", err=True)
         return None
+    from feeddrive import io
+
     u_col, y_col = result.data_columns()
     given = dict(zip((u_col, y_col), result.units, strict=True))
     units = {column: unit for column, unit in given.items() if unit}
     dt = float(result.raw["dt"])
     # one record: io.read returns a list only when given an ``experiment`` column
-    return cast(IOData, io.read(path, input=u_col, output=y_col, dt=dt, units=units or None))
+    return cast("IOData", io.read(path, input=u_col, output=y_col, dt=dt, units=units or None))
 
 
 @app.command()
@@ -66,7 +68,17 @@ def report(
     result: Annotated[Path, typer.Argument(help="Result JSON of 'feeddrive identify --json'.")],
     out: Annotated[Path, typer.Option("--out", help="Folder for report.html.")] = Path("report"),
 ) -> None:
-    """Render DIR/report.html (self-contained) from an identification result."""
+    """Render DIR/report.html (self-contained) from an identification result.
+
+    Example:
+
+    \b
+      feeddrive identify step.csv --input vrv --output v_p --json result.json
+      feeddrive report result.json --out report
+    """
+    from feeddrive.report import write_page
+    from feeddrive.report.result import load_result, result_report
+
     out = output_folder(out)
     loaded = load_result(result)
     sections, _ = result_report(loaded, read_data(loaded))

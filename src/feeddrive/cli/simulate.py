@@ -2,26 +2,42 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+import os
 from dataclasses import replace
 from enum import Enum
 from pathlib import Path
-from typing import cast
+from typing import TYPE_CHECKING, Annotated, cast
 
 import numpy as np
 import typer
 
-from feeddrive import noise, signals
 from feeddrive.exceptions import ParameterError
-from feeddrive.sim import DEFAULT_LINE_PHASE, FeedDrive
-from feeddrive.sim.presets import PAPER_AMPLIFIER
-from feeddrive.sim.record import CONTRACT_COLUMNS, SimRecord
 
 from ._app import app
+from .drive import chosen_drive, drive_option
+
+if TYPE_CHECKING:
+    from feeddrive import noise, signals
+    from feeddrive.sim import FeedDrive
+    from feeddrive.sim.record import SimRecord
+
+#: line angle at t = 0 by default [rad] (feeddrive.sim.DEFAULT_LINE_PHASE; a test checks)
+DEFAULT_LINE_PHASE = 0.0
+#: bytes per row of a whole record in memory: 11 float64 columns and the
+#: simulator's output array beside them
+RECORD_ROW_BYTES = 20 * 8
+#: bytes per value of a CSV file (pyarrow's shortest round-trip text; measured on
+#: the paper preset: 17-20)
+CSV_VALUE_BYTES = 20
+#: a run this long gets its size estimate printed first [samples]
+LONG_RUN = 1_000_000
 
 
 class Preset(str, Enum):
     paper = "paper"
+    scr_axis = "scr-axis"
 
 
 class Input(str, Enum):
@@ -50,6 +66,8 @@ def add_measurement_noise(
     A constant output (at rest through the test) has no signal power to set
     a noise level against, and is written clean.
     """
+    from feeddrive import noise
+
     names = [c for c in (columns or tuple(record.columns)) if c not in CLEAN_COLUMNS]
     moving = [c for c in names if np.ptp(record[c]) > 0.0]
     noisy = noise.noise_frame({c: record[c] for c in moving}, snr_db, color, seed)
@@ -70,6 +88,8 @@ def build_signal(kind: str, amplitude: float, start: float, width: float | None,
                  seed: int | None, bit_time: float, f0: float, f1: float,
                  t_end: float) -> signals.Signal:
     """The test signal the CLI options describe (``width`` defaults to the rest of the record)."""
+    from feeddrive import signals
+
     rest = t_end - start
     if kind in ("rect", "tri") and width is None:
         raise ParameterError(f"--signal {kind} needs --width (the pulse duration in s)")
@@ -112,13 +132,103 @@ def plot_record(record: SimRecord, path: Path, input_name: str) -> None:
     plt.close(fig)
 
 
+def available_memory() -> int:
+    """Memory the system can give this process now [bytes] (Linux: MemAvailable)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def _size(n: float) -> str:
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def check_reference_range(sig: signals.Signal, t_end: float, v_ref: float) -> float:
+    """The largest |V_rv| the signal reaches in [0, t_end] [V]; an error beyond ``v_ref``."""
+    inside = sig.t[(sig.t >= 0.0) & (sig.t <= t_end)]
+    peak = float(np.max(np.abs(np.concatenate((sig.v[np.isin(sig.t, inside)], sig([0.0, t_end]))))))
+    if peak > v_ref:
+        raise ParameterError(
+            f"the velocity reference reaches {peak:g} V, beyond the drive's reference range "
+            f"v_ref = {v_ref:g} V (the converter saturates there); lower --amplitude, or give "
+            "--allow-saturation to simulate it anyway"
+        )
+    return peak
+
+
+def simulate_to_file(
+    drive: FeedDrive,
+    inputs: dict[str, signals.Signal],
+    *,
+    dt: float,
+    samples: int,
+    line_phase: float,
+    out: Path,
+    columns: tuple[str, ...] | None,
+    keep: bool,
+) -> SimRecord | None:
+    """Simulate chunk by chunk with a progress bar on stderr, writing each chunk to ``out``.
+
+    With ``keep`` the chunks are also gathered and the whole record returned
+    (noise and plots need it) and nothing is written.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    from feeddrive.sim.record import SimRecord
+    from feeddrive.sim.stream import CHUNK, simulate_chunks
+    from feeddrive.sim.writer import RecordWriter
+
+    chunks = simulate_chunks(drive, **inputs, dt=dt, samples=samples, line_phase=line_phase)
+    bar = Progress(
+        "simulate", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+        console=Console(stderr=True), disable=samples <= CHUNK, transient=True,
+    )
+    parts: list[SimRecord] = []
+    with bar:
+        task = bar.add_task("simulate", total=samples)
+        if keep:
+            for part in chunks:
+                parts.append(part)
+                bar.advance(task, len(part))
+        else:
+            first = next(chunks)
+            names = ("t", *first.columns) if columns is None else columns
+            with RecordWriter(out, names) as writer:
+                for piece in itertools.chain([first], chunks):
+                    writer.write({name: piece[name] for name in names})
+                    bar.advance(task, len(piece))
+    if not keep:
+        return None
+    cols = {c: np.concatenate([p[c] for p in parts]) for c in parts[0].columns}
+    t = np.concatenate([p.t for p in parts])
+    return SimRecord(t=t, columns=cols, dt=parts[0].dt, params=parts[0].params,
+                     experiment=parts[0].experiment)
+
+
 @app.command()
 def simulate(
     out: Path = typer.Option(..., "--out", help="Output file, .csv or .parquet."),
-    preset: Preset = typer.Option(Preset.paper, help="Drive preset."),
+    preset: Preset = typer.Option(
+        Preset.paper, help="Drive preset: paper, or scr-axis (the fleet's); or give --drive."
+    ),
+    drive_file: Annotated[Path | None, drive_option("--preset")] = None,
     input: Input = typer.Option(Input.vrv, "--input", help="Which input gets the test signal."),
     signal: SignalKind = typer.Option(SignalKind.step, "--signal", help="Test signal."),
-    amplitude: float = typer.Option(1.0, help="Amplitude [V for vrv, N for fl; per s for ramp]."),
+    amplitude: float = typer.Option(
+        1.0,
+        help="Amplitude [V for vrv, N for fl; V/s or N/s for ramp]. A velocity reference "
+        "beyond the drive's v_ref (10 V for the presets) is an error unless "
+        "--allow-saturation.",
+    ),
     start: float = typer.Option(0.0, help="Start of the test signal [s]."),
     width: float | None = typer.Option(None, help="Pulse width, ramp/PRBS/chirp duration [s]."),
     line_phase: float = typer.Option(DEFAULT_LINE_PHASE, help="Line-voltage angle at t = 0 [rad]."),
@@ -131,13 +241,13 @@ def simulate(
     f0: float = typer.Option(1.0, help="Chirp start frequency [Hz]."),
     f1: float = typer.Option(100.0, help="Chirp end frequency [Hz]."),
     dt: float = typer.Option(0.004, help="Sampling interval [s]."),
-    samples: int = typer.Option(100, help="Number of samples (from t = 0)."),
-    amplifier: str = typer.Option(
-        PAPER_AMPLIFIER,
-        help="'ccm' (circulating-current converter, the preset's), 'scr' (circulating-current "
-        "free) or 'ideal' (K_SCR, no firing).",
+    samples: int = typer.Option(100, help="Number of samples (from t = 0) [samples]."),
+    amplifier: str | None = typer.Option(
+        None,
+        help="'ccm' (circulating-current converter, the paper preset's), 'scr' "
+        "(circulating-current free) or 'ideal' (K_SCR, no firing). Default: the drive's.",
     ),
-    all_columns: bool = typer.Option(False, help="Also write v_c and alpha."),
+    all_columns: bool = typer.Option(False, help="Also write v_c [V] and alpha [rad]."),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw the record into this PNG."),
     noise_snr: float | None = typer.Option(
         None, "--noise-snr", help="Add measurement noise to every output column at this SNR [dB]."
@@ -145,24 +255,91 @@ def simulate(
     noise_color: NoiseColor = typer.Option(
         NoiseColor.white, "--noise-color", help="Noise spectrum: white, or colored (low-pass)."
     ),
+    allow_saturation: bool = typer.Option(
+        False, "--allow-saturation", help="Accept a velocity reference beyond v_ref [V]."
+    ),
 ) -> None:
-    """Simulate a test on the drive, at rest before the signal starts; write one row per sample."""
-    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
+    """Simulate a test on the drive, at rest before the signal starts; write one row per sample.
+
+    Columns (SI): t [s], vrv [V], fl [N], x_p [m], v_p [m/s], theta_m [rad],
+    omega_m [rad/s], i_a [A], v_a [V]. Long runs show a progress bar on stderr
+    and are written in chunks (Parquet: row groups), so memory stays bounded; a
+    CSV too large to be read back into memory is refused.
+
+    Example:
+
+    \b
+      feeddrive simulate --signal step --amplitude 1 --dt 0.004 --samples 100 \\
+        --out step.csv
+      feeddrive simulate --drive mydrive.toml --signal prbs --amplitude 0.5 \\
+        --seed 1 --samples 100000 --out prbs.parquet
+    """
+    from feeddrive.sim.writer import SUFFIXES
+
+    if out.suffix.lower() not in SUFFIXES:
         raise ParameterError(f"--out {out}: the suffix must be .csv or .parquet")
-    drive = FeedDrive.paper(amplifier=amplifier)
+    drive = chosen_drive(drive_file, amplifier, preset.value)
     t_end = dt * samples  # a signal without --width lasts through the last sample
     sig = build_signal(signal.value, amplitude, start, width, seed,
                        dt if bit_time is None else bit_time, f0, f1, t_end)
-    kwargs = {input.value: sig}
-    record = drive.simulate(**kwargs, dt=dt, samples=samples, line_phase=line_phase)
-    columns = None if all_columns else CONTRACT_COLUMNS
-    if noise_snr is not None:
-        color = cast(noise.NoiseColor, noise_color.value)
-        record, clean = add_measurement_noise(record, noise_snr, color, seed, columns)
-        typer.echo(f"noise at {noise_snr:g} dB ({noise_color.value}) on the outputs", err=True)
-        if clean:
-            typer.echo(f"constant columns left without noise: {', '.join(clean)}", err=True)
-    record.write(out, columns=columns)
-    if plot is not None:
-        plot_record(record, plot, input.value)
+    if input is Input.vrv and not allow_saturation:
+        check_reference_range(sig, t_end, drive.params.v_ref)
+    columns = None if all_columns else _contract_columns()
+    keep = noise_snr is not None or plot is not None
+    estimate_size(samples, dt, columns, out, keep)
+    record = simulate_to_file(
+        drive, {input.value: sig}, dt=dt, samples=samples, line_phase=line_phase, out=out,
+        columns=columns, keep=keep,
+    )
+    if record is not None:
+        if noise_snr is not None:
+            color = cast("noise.NoiseColor", noise_color.value)
+            record, clean = add_measurement_noise(record, noise_snr, color, seed, columns)
+            typer.echo(f"noise at {noise_snr:g} dB ({noise_color.value}) on the outputs", err=True)
+            if clean:
+                typer.echo(f"constant columns left without noise: {', '.join(clean)}", err=True)
+        record.write(out, columns=columns)
+        if plot is not None:
+            plot_record(record, plot, input.value)
     typer.echo(f"wrote {samples} samples to {out}", err=True)
+
+
+def _contract_columns() -> tuple[str, ...]:
+    from feeddrive.sim.record import CONTRACT_COLUMNS
+
+    return CONTRACT_COLUMNS
+
+
+def estimate_size(
+    samples: int, dt: float, columns: tuple[str, ...] | None, out: Path, whole: bool
+) -> None:
+    """Say how large a long run is; refuse one that does not fit where it must fit in memory.
+
+    A run needs the whole record in memory when ``whole`` (noise, plot); a CSV
+    is read back whole (``feeddrive.io.read``), so one larger than memory is
+    refused; Parquet is streamed in row groups and read by columns.
+    """
+    if isinstance(samples, bool) or samples < 1:
+        return  # the simulator reports it
+    ncols = 11 if columns is None else len(columns)
+    record = samples * RECORD_ROW_BYTES
+    csv = out.suffix.lower() == ".csv"
+    file_bytes = samples * ncols * (CSV_VALUE_BYTES if csv else 8)
+    free = available_memory()
+    what = (
+        f"{samples} samples ({samples * dt:g} s of drive time) x {ncols} columns: "
+        f"{_size(record)} as a record in memory, about {_size(file_bytes)} as "
+        f"{'CSV' if csv else 'Parquet (uncompressed)'}"
+    )
+    fits = 2 * record <= free
+    if not fits and (whole or csv):
+        why = (
+            "--noise-snr and --plot need the whole record"
+            if whole
+            else "a CSV is read back whole; write .parquet (streamed in row groups)"
+        )
+        raise ParameterError(
+            f"simulate: {what}, more than the {_size(free)} of free memory holds twice: {why}"
+        )
+    if samples >= LONG_RUN:
+        typer.echo(f"simulate: {what}; written in chunks as it runs", err=True)

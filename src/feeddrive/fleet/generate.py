@@ -218,7 +218,9 @@ def first_onset_day(days: int) -> int:
     return min(HEALTHY_DAYS, days // 3)
 
 
-def make_fleet(machines: int, days: int, seed: int = 0) -> Fleet:
+def make_fleet(
+    machines: int, days: int, seed: int = 0, base: DriveParams | None = None
+) -> Fleet:
     """Draw a fleet of ``machines`` x 3 axes logging for ``days`` days.
 
     Parameters
@@ -229,6 +231,9 @@ def make_fleet(machines: int, days: int, seed: int = 0) -> Fleet:
         Days of the log (>= 1).
     seed : int
         Seed of everything random (>= 0).
+    base : DriveParams, optional
+        The axis every axis of the fleet perturbs (default
+        :func:`~feeddrive.sim.presets.scr_axis_params`).
 
     Returns
     -------
@@ -238,7 +243,7 @@ def make_fleet(machines: int, days: int, seed: int = 0) -> Fleet:
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ParameterError(f"{name} == {value!r}, must be an integer >= {low}")
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x57EA2]))
-    base = scr_axis_params()
+    base = scr_axis_params() if base is None else base
     ids = [(f"m{m:03d}-{a}", f"m{m:03d}") for m in range(machines) for a in AXES]
     params = [_axis_params(base, rng) for _ in ids]
     n = len(ids)
@@ -277,6 +282,7 @@ def generate(
     out: str | Path,
     *,
     seed: int = 0,
+    base: DriveParams | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Fleet:
     """Generate a fleet and write its records, ``truth.json`` and ``fleet.json`` into ``out``.
@@ -284,6 +290,8 @@ def generate(
     Parameters
     ----------
     machines, days, seed : int
+        As :func:`make_fleet`.
+    base : DriveParams, optional
         As :func:`make_fleet`.
     out : str or path
         Folder for the files (created; existing records are overwritten).
@@ -294,7 +302,7 @@ def generate(
     -------
     Fleet
     """
-    fleet = make_fleet(machines, days, seed)
+    fleet = make_fleet(machines, days, seed, base)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise DataError(f"--out {out} is a file, must be a folder")

@@ -139,6 +139,11 @@ def load_result(path: str | Path) -> IdentificationResult:
         raise DataError(f"result file {str(path)!r} does not exist") from None
     except json.JSONDecodeError as exc:
         raise DataError(f"result file {str(path)!r} is not JSON: {exc}") from None
+    except UnicodeDecodeError:  # a binary file (Parquet, MAT, ...)
+        raise DataError(
+            f"result file {str(path)!r} is not JSON (not text): give the file of "
+            "'feeddrive identify --json'"
+        ) from None
     if not isinstance(raw, dict):
         raise DataError(f"result file {str(path)!r} holds a {type(raw).__name__}, not an object")
     missing = [k for k in _TOP if k not in raw]
