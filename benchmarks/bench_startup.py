@@ -3,8 +3,9 @@
     python benchmarks/bench_startup.py [--repeat 7]
 
 Each figure is the median wall time of fresh interpreter processes (the
-start-up a user pays on every command), beside the baseline of the same
-interpreter doing nothing (``python -c pass``), measured in the same run. The
+start-up a user pays on every command) and the median CPU time (user + system)
+they used, which depends less on what else the machine runs, beside the baseline
+of the same interpreter doing nothing (``python -c pass``), measured in the same run. The
 heavy modules that ``import feeddrive`` loads (or, as it should, does not) are
 listed from ``sys.modules`` of a child process.
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import statistics
 import subprocess
 import sys
@@ -41,14 +43,20 @@ CASES = {
 }
 
 
-def wall(cmd: list[str], repeat: int) -> float:
-    """Median wall time of ``repeat`` runs of ``cmd`` [s]."""
-    times = []
+def _cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(cmd: list[str], repeat: int) -> tuple[float, float]:
+    """Median wall time and median CPU time of ``repeat`` runs of ``cmd`` [s]."""
+    walls, cpus = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(_cpu() - c0)
+    return statistics.median(walls), statistics.median(cpus)
 
 
 def loaded_by_import() -> list[str]:
@@ -66,11 +74,11 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
     base = None
-    print(f"{'case':28s} {'median s':>9s} {'- baseline s':>12s}")
+    print(f"{'case':28s} {'wall s':>7s} {'CPU s':>7s} {'wall - baseline s':>17s}")
     for name, cmd in CASES.items():
-        t = wall(cmd, args.repeat)
-        base = t if base is None else base
-        print(f"{name:28s} {t:9.3f} {t - base:12.3f}")
+        wall, cpu = timed(cmd, args.repeat)
+        base = wall if base is None else base
+        print(f"{name:28s} {wall:7.3f} {cpu:7.3f} {wall - base:17.3f}")
     print("heavy modules loaded by 'import feeddrive':", ", ".join(loaded_by_import()) or "none")
 
 

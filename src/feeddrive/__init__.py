@@ -11,7 +11,6 @@ matplotlib is imported only when something is plotted.
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 from feeddrive.exceptions import (
@@ -24,6 +23,7 @@ from feeddrive.exceptions import (
 )
 
 if TYPE_CHECKING:  # the lazily loaded names, for type checkers and editors
+    __version__: str
     from feeddrive.data import IOData
     from feeddrive.ident import (
         ARMA,
@@ -42,11 +42,6 @@ if TYPE_CHECKING:  # the lazily loaded names, for type checkers and editors
         order_scan,
     )
     from feeddrive.validate import compare, residual_analysis
-
-try:
-    __version__ = version("feeddrive")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
 
 #: where each lazily loaded public name lives
 _LAZY = {
@@ -75,7 +70,19 @@ _LAZY = {
 }
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("feeddrive")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "0.0.0"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":  # read from the installed metadata when asked (it is slow)
+        globals()[name] = value = _version()
+        return value
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'feeddrive' has no attribute {name!r}")
@@ -85,7 +92,7 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_LAZY) | {"__version__"})
 
 
 __all__ = [

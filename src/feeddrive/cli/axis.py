@@ -7,20 +7,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from feeddrive.exceptions import DataError
 
 from ._app import app
+from .report import is_stdout, write_json
 
 if TYPE_CHECKING:
+    from rich.table import Table
+
     from feeddrive.greybox import AxisParameters
-from .report import is_stdout, write_json
 
 
 def parameter_table(result: AxisParameters) -> Table:
     """The parameters, their standard errors and relative standard errors."""
+    from rich.table import Table
+
     from feeddrive.greybox import PARAMETERS, UNITS
 
     table = Table(
@@ -81,6 +83,8 @@ def axis(
       feeddrive axis trace.csv --position x --force f --force-gain 100 \\
         --json axis.json
     """
+    from rich.console import Console
+
     from feeddrive.greybox import identify_axis
     from feeddrive.io import read
 

@@ -8,10 +8,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.progress import Progress
-from rich.table import Table
 
 from feeddrive.exceptions import DataError, ParameterError
 
@@ -20,6 +16,8 @@ from .drive import chosen_drive, drive_option
 from .report import output_folder, write_json
 
 if TYPE_CHECKING:
+    from rich.table import Table
+
     from feeddrive.design.plant import OutputKind
     from feeddrive.design.result import DesignResult
     from feeddrive.ident.model import PulseTransferFunction
@@ -79,6 +77,8 @@ def result_drive(result: IdentificationResult) -> FeedDrive:
 
 
 def _cell(value: str | float | int | None) -> str:
+    from rich.markup import escape
+
     from feeddrive.report.html import format_number
 
     if value is None:
@@ -96,6 +96,8 @@ def load_model(path: Path) -> PulseTransferFunction:
 
 def figures_table(res: DesignResult) -> Table:
     """Baseline and design figures as a rich table: the page's table, as the terminal shows it."""
+    from rich.table import Table
+
     from feeddrive.design.report import figures_table as design_figures_table
 
     page = design_figures_table(
@@ -167,6 +169,9 @@ def design(
       feeddrive design result.json --monte-carlo 20 --out design --json design.json
       feeddrive design result.json --drive mydrive.toml --method lq
     """
+    from rich.console import Console
+    from rich.progress import Progress
+
     from feeddrive.design import DesignSpec
     from feeddrive.design.report import design_sections
     from feeddrive.design.result import design_and_verify

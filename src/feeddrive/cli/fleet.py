@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-from rich.table import Table
 
 from feeddrive.exceptions import DataError
 
 from ._app import HELP_SETTINGS, app
 from .drive import drive_option
 from .report import is_stdout, output_folder, write_json
+
+if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
 
 fleet_app = typer.Typer(
     name="fleet",
@@ -27,6 +28,14 @@ app.add_typer(fleet_app, name="fleet")
 
 
 def _progress(err: Console, what: str) -> Progress:
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
     return Progress(
         TextColumn(what),
         BarColumn(),
@@ -58,6 +67,8 @@ def generate(
     \b
       feeddrive fleet generate --machines 28 --days 120 --out fleet
     """
+    from rich.console import Console
+
     from feeddrive.fleet.generate import generate as generate_fleet
     from feeddrive.sim.drivefile import load_drive
 
@@ -114,6 +125,9 @@ def identify(
     \b
       feeddrive fleet identify 'fleet/**/*.parquet' --store fleet.sqlite --workers 2
     """
+    from rich.console import Console
+    from rich.markup import escape
+
     from feeddrive.fleet.daily import METHOD, ORDER
     from feeddrive.fleet.runner import find_records, identify_records
     from feeddrive.fleet.store import Store
@@ -161,6 +175,9 @@ def identify(
 
 
 def _alarm_table(alarms: list, title: str) -> Table:
+    from rich.markup import escape
+    from rich.table import Table
+
     table = Table(title=escape(title))
     for name in ("rank", "axis", "day", "kind", "score", "drift"):
         table.add_column(name, justify="right" if name in ("rank", "day", "score") else "left")
@@ -191,6 +208,9 @@ def trends(
     \b
       feeddrive fleet trends --store fleet.sqlite --json alarms.json --out report
     """
+    from rich.console import Console
+    from rich.markup import escape
+
     from feeddrive.fleet.page import write_trends_page
     from feeddrive.fleet.store import Store
     from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of

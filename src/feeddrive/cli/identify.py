@@ -7,15 +7,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Literal
 
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
 
 from ._app import app
+from .report import is_stdout, write_json
 
 if TYPE_CHECKING:
+    from rich.table import Table
+
     from feeddrive.ident import OrderScan
-from .report import is_stdout, write_json
 
 
 class Initial(StrEnum):
@@ -53,6 +52,9 @@ def parse_delay(text: str) -> int | Literal["auto"]:
 
 def scan_table(scan: OrderScan) -> Table:
     """The order tests as a rich table, laid out like the paper's Table 1."""
+    from rich.markup import escape
+    from rich.table import Table
+
     from feeddrive.ident.summary import scan_cells
 
     header, rows = scan_cells(scan)
@@ -69,6 +71,9 @@ def scan_table(scan: OrderScan) -> Table:
 
 def verdict_table(scan: OrderScan) -> Table:
     """Each test's verdict and reason."""
+    from rich.markup import escape
+    from rich.table import Table
+
     table = Table(
         title=escape(f"Recommended order: {scan.recommended_order} ({scan.recommendation.reason})")
     )
@@ -121,6 +126,8 @@ def identify(
       feeddrive identify step.csv --input vrv --output v_p --orders 2-6 \\
         --delay 2 --initial zero --json result.json
     """
+    from rich.console import Console
+
     from feeddrive import io as fio
     from feeddrive.ident import order_scan
     from feeddrive.preprocess import merge

@@ -5,13 +5,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
 
 from ._app import HELP_SETTINGS, app
 
 if TYPE_CHECKING:
+    from rich.table import Table
+
     from feeddrive.ident import OrderScan
     from feeddrive.paper import Experiment
 
@@ -23,6 +22,9 @@ app.add_typer(paper_app, name="paper")
 
 def comparison_table(exp: Experiment, scan: OrderScan) -> Table:
     """Our order tests beside the paper's, one column pair per order, as a rich table."""
+    from rich.markup import escape
+    from rich.table import Table
+
     from feeddrive.paper import comparison
 
     header, rows = comparison(exp, scan)
@@ -48,6 +50,9 @@ def tables() -> None:
     \b
       feeddrive paper tables
     """
+    from rich.console import Console
+    from rich.markup import escape
+
     from feeddrive.paper import EXPERIMENTS, printed_recommendation
 
     out = Console(width=220)

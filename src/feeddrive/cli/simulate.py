@@ -10,7 +10,6 @@ from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, cast
 
-import numpy as np
 import typer
 
 from feeddrive.exceptions import ParameterError
@@ -66,6 +65,8 @@ def add_measurement_noise(
     A constant output (at rest through the test) has no signal power to set
     a noise level against, and is written clean.
     """
+    import numpy as np
+
     from feeddrive import noise
 
     names = [c for c in (columns or tuple(record.columns)) if c not in CLEAN_COLUMNS]
@@ -153,6 +154,8 @@ def _size(n: float) -> str:
 
 def check_reference_range(sig: signals.Signal, t_end: float, v_ref: float) -> float:
     """The largest |V_rv| the signal reaches in [0, t_end] [V]; an error beyond ``v_ref``."""
+    import numpy as np
+
     inside = sig.t[(sig.t >= 0.0) & (sig.t <= t_end)]
     peak = float(np.max(np.abs(np.concatenate((sig.v[np.isin(sig.t, inside)], sig([0.0, t_end]))))))
     if peak > v_ref:
@@ -180,6 +183,7 @@ def simulate_to_file(
     With ``keep`` the chunks are also gathered and the whole record returned
     (noise and plots need it) and nothing is written.
     """
+    import numpy as np
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
