@@ -54,7 +54,8 @@ def test_it_prints_both_tables_beside_the_paper(run: tuple[Path, str]) -> None:
     _, output = run
     assert "Table 1: slide velocity" in output and "Table 2: slide position" in output
     assert "3 paper" in output and "0.3973±j0.9088" in output  # the paper's order-3 poles
-    assert "figure3, order-3 model: RMS error" in output
+    assert "Figure 3, order-3 model: RMS error" in output  # the paper's labels
+    assert "figure3" not in output
 
 
 def test_it_writes_every_file(run: tuple[Path, str]) -> None:

@@ -42,7 +42,7 @@ def reproduce_command(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from feeddrive.paper import EXPERIMENTS
-    from feeddrive.report.reproduction import reproduce, write_reproduction
+    from feeddrive.report.reproduction import figure_label, reproduce, write_reproduction
 
     steps = len(EXPERIMENTS) + EXTRA_STEPS
     start = time.perf_counter()
@@ -68,8 +68,8 @@ def reproduce_command(
         m = run.experiment.chosen_order
         for figure, c in run.validations.items():
             console.print(
-                f"{figure}, order-{m} model: RMS error {100 * c.relative_error:.1f} % of the "
-                f"RMS signal, fit {c.fit_percent:.1f} %, lag {c.lag} samples, "
+                f"{figure_label(figure)}, order-{m} model: RMS error "
+                f"{100 * c.relative_error:.1f} % of the RMS signal, fit {c.fit_percent:.1f} %, lag {c.lag} samples, "
                 f"{int((~c.polarity_agrees).sum())} sign disagreements at "
                 f"{c.turning_points.size} turning points"
             )

@@ -219,15 +219,21 @@ def reproduce(drive: Any = None, *, progress: Callable[[str], None] | None = Non
     return Reproduction(tuple(runs), design)
 
 
+def figure_label(key: str) -> str:
+    """The paper's name of a figure: ``"figure3"`` -> ``"Figure 3"``."""
+    return f"Figure {key.removeprefix('figure')}"
+
+
 def _title(run: ExperimentRun) -> str:
     return f"Table {run.experiment.key[-1]}"
 
 
 def _figure_caption(figure: str, run: ExperimentRun) -> str:
     m = run.experiment.chosen_order
+    label = figure_label(figure)
     if figure in PULSES:
-        return f"{figure}: {PULSES[figure][1]}, the drive and the order-{m} model"
-    return f"{figure}: the identification step, the drive and the order-{m} model"
+        return f"{label}: {PULSES[figure][1]}, the drive and the order-{m} model"
+    return f"{label}: the identification step, the drive and the order-{m} model"
 
 
 def _experiment_verdict(run: ExperimentRun) -> tuple[str, bool]:
@@ -245,7 +251,7 @@ def _validation_verdict(run: ExperimentRun) -> tuple[str, bool]:
     for figure, c in run.validations.items():
         wrong = int(np.count_nonzero(~c.polarity_agrees))
         parts.append(
-            f"{figure}: RMS error {100 * c.relative_error:.1f} % of the RMS signal, "
+            f"{figure_label(figure)}: RMS error {100 * c.relative_error:.1f} % of the RMS signal, "
             f"{wrong} sign disagreements at {c.turning_points.size} turning points"
         )
         ok = ok and c.polarity_ok and c.relative_error <= RELATIVE_ERROR_LIMIT
@@ -309,12 +315,13 @@ def _validation_section(
     )
     tables[f"{key}_validation"] = validation_table(
         f"{title}: the order-{m} model against the drive",
-        run.validations,
+        {figure_label(figure): c for figure, c in run.validations.items()},
         output_unit=run.data.output_unit,
     )
     verdict, ok = _validation_verdict(run)
     return Section(
-        f"{title}: validation of the order-{m} model ({', '.join(run.validations)})",
+        f"{title}: validation of the order-{m} model "
+        f"({', '.join(map(figure_label, run.validations))})",
         verdict=verdict,
         passed=ok,
         paragraphs=[
