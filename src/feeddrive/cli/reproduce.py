@@ -69,7 +69,8 @@ def reproduce_command(
         for figure, c in run.validations.items():
             console.print(
                 f"{figure_label(figure)}, order-{m} model: RMS error "
-                f"{100 * c.relative_error:.1f} % of the RMS signal, fit {c.fit_percent:.1f} %, lag {c.lag} samples, "
+                f"{100 * c.relative_error:.1f} % of the RMS signal, fit {c.fit_percent:.1f} %, "
+                f"lag {c.lag} samples, "
                 f"{int((~c.polarity_agrees).sum())} sign disagreements at "
                 f"{c.turning_points.size} turning points"
             )
