@@ -166,7 +166,8 @@ def design(
     Example:
 
     \b
-      feeddrive design result.json --monte-carlo 20 --out design --json design.json
+      feeddrive design result.json --monte-carlo 20 --out design \\
+        --json design.json
       feeddrive design result.json --drive mydrive.toml --method lq
     """
     from rich.console import Console

@@ -123,7 +123,8 @@ def identify(
     Example:
 
     \b
-      feeddrive fleet identify 'fleet/**/*.parquet' --store fleet.sqlite --workers 2
+      feeddrive fleet identify 'fleet/**/*.parquet' --store fleet.sqlite \\
+        --workers 2
     """
     from rich.console import Console
     from rich.markup import escape
