@@ -21,7 +21,8 @@ HEAVY = ("matplotlib", "matplotlib.pyplot", "control", "numba", "pandas", "scipy
 
 def loaded_after(code: str) -> list[str]:
     """The HEAVY modules in sys.modules after running ``code`` in a fresh interpreter."""
-    probe = f"{code}\nimport json, sys\nprint(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
+    report = f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
+    probe = f"{code}\nimport json, sys\n{report}"
     out = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
