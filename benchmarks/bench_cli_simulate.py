@@ -7,8 +7,9 @@ a 1 V step of V_rv: the command is run in this process through typer's
 CliRunner (so interpreter and import start-up are excluded; the first run
 compiles and is not timed) to CSV and to Parquet, and beside it
 ``FeedDrive.simulate`` alone, the baseline, in the same process, on one core
-(BLAS pinned to one thread). Figures: best wall time of ``--repeat`` runs, and
-drive time over wall time ("x real time").
+(BLAS pinned to one thread). Figures: best wall time and best CPU time of this
+process (all its threads; less sensitive to a busy machine) of ``--repeat``
+runs, and drive time over each ("x real time").
 """
 
 from __future__ import annotations
@@ -26,13 +27,15 @@ from feeddrive.cli import app
 from feeddrive.sim import FeedDrive
 
 
-def best(fn, repeat: int) -> float:
-    times = []
+def best(fn, repeat: int) -> tuple[float, float]:
+    """Best wall time and best CPU time of ``repeat`` calls [s]."""
+    walls, cpus = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return min(walls), min(cpus)
 
 
 def main() -> None:
@@ -62,9 +65,13 @@ def main() -> None:
             rows[f"feeddrive simulate -> .{suffix}"] = best(lambda s=suffix: cli(s), args.repeat)
     base = rows["FeedDrive.simulate (baseline)"]
     print(f"{args.seconds:g} s of drive time at dt = {args.dt:g} s ({samples} samples)")
-    print(f"{'run':34s} {'wall s':>7s} {'x real time':>11s} {'/ baseline':>10s}")
-    for name, t in rows.items():
-        print(f"{name:34s} {t:7.3f} {args.seconds / t:11.0f} {t / base:10.2f}")
+    head = ("run", "wall s", "x real", "CPU s", "x real", "CPU / baseline")
+    print(f"{head[0]:34s} {head[1]:>7s} {head[2]:>7s} {head[3]:>7s} {head[4]:>7s} {head[5]:>14s}")
+    for name, (wall, cpu) in rows.items():
+        print(
+            f"{name:34s} {wall:7.3f} {args.seconds / wall:7.0f} {cpu:7.3f} "
+            f"{args.seconds / cpu:7.0f} {cpu / base[1]:14.2f}"
+        )
 
 
 if __name__ == "__main__":
