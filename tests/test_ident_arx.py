@@ -106,8 +106,10 @@ def test_over_parameterised_exact_data_gives_an_exact_minimum_norm_model() -> No
     a = np.array([1.0, -1.2, 0.5])
     b = np.array([0.0, 0.3, 0.2])
     u, y = response(a, b, 300, seed=11)
-    est = ARX(order=4, delay=1).fit(IOData(u=u, y=y, dt=1.0))
+    with pytest.warns(RuntimeWarning, match="rank-deficient"):
+        est = ARX(order=4, delay=1).fit(IOData(u=u, y=y, dt=1.0))
     assert est.rank_ < est.coef_.size
+    assert np.isnan(est.model_.a_std[1:]).all()
     np.testing.assert_allclose(est.model_.simulate(u), y, atol=1e-8 * np.abs(y).max())
 
 
@@ -151,8 +153,13 @@ def test_bad_options_name_the_parameter(kwargs: dict, message: str) -> None:
 
 def test_estimator_conventions() -> None:
     est = ARX(order=3, delay=2, initial="zero")
-    assert est.get_params() == {"order": 3, "delay": 2, "initial": "zero"}
-    assert repr(est) == "ARX(order=3, delay=2, initial='zero')"
+    assert est.get_params() == {
+        "order": 3,
+        "delay": 2,
+        "initial": "zero",
+        "covariance": "classical",
+    }
+    assert repr(est) == "ARX(order=3, delay=2, initial='zero', covariance='classical')"
     with pytest.raises(NotFittedError, match="ARX.model_ is learned by fit"):
         est.model_  # noqa: B018
     data, _, _ = _noisy_record()

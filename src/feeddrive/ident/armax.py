@@ -37,6 +37,12 @@ from scipy.signal import lfilter
 from feeddrive.data import IOData
 from feeddrive.exceptions import ConvergenceWarning, ParameterError
 from feeddrive.ident.base import Estimator
+from feeddrive.ident.covariance import (
+    CovarianceMethod,
+    check_method,
+    gauss_newton_covariance,
+    recursive_covariance,
+)
 from feeddrive.ident.delay import resolve_delay
 from feeddrive.ident.iv import check_iterations
 from feeddrive.ident.lagged import (
@@ -60,6 +66,7 @@ __all__ = [
     "fit_noise_model",
     "check_degree",
     "noise_transfer",
+    "prediction_jacobian",
 ]
 
 
@@ -118,6 +125,25 @@ def _prediction_error(
     return lfilter([1.0], c, eq), c
 
 
+def prediction_jacobian(
+    theta: np.ndarray, layout: Layout, nc: int, u: np.ndarray | None, y: np.ndarray, k0: int
+) -> np.ndarray:
+    """Jacobian of the prediction error e = (A y - B u)/C at ``theta``, rows k0 .. n-1.
+
+    de/da_i = y(k-i)/C, de/db_i = -u(k-i)/C, de/dc_i = -e(k-i)/C (columns in
+    the order of ``theta``: the ARX part, then c_1 .. c_nc).
+    """
+    e, c = _prediction_error(theta, layout, nc, u, y)
+    yf = lfilter([1.0], c, y)
+    uf = None if u is None else lfilter([1.0], c, u)
+    return -np.hstack(
+        (
+            regressor_matrix(layout, uf, yf, k0),
+            lagged(lfilter([1.0], c, e), np.arange(1, nc + 1), k0),
+        )
+    )
+
+
 def _els(
     layout: Layout, nc: int, u: np.ndarray | None, y: np.ndarray, k0: int, max_iter: int, tol: float
 ) -> tuple[np.ndarray, int, int, float]:
@@ -165,18 +191,12 @@ def fit_noise_model(
     )
     n_iter = passes
     if refine:
-        lags = np.arange(1, nc + 1)
 
         def fun(th: np.ndarray) -> np.ndarray:
             return _prediction_error(th, layout, nc, u, y)[0][k0:]
 
         def jac(th: np.ndarray) -> np.ndarray:
-            e, c = _prediction_error(th, layout, nc, u, y)
-            yf = lfilter([1.0], c, y)
-            uf = None if u is None else lfilter([1.0], c, u)
-            return -np.hstack(
-                (regressor_matrix(layout, uf, yf, k0), lagged(lfilter([1.0], c, e), lags, k0))
-            )
+            return prediction_jacobian(th, layout, nc, u, y, k0)
 
         theta[layout.width :] = reflect(np.concatenate(([1.0], theta[layout.width :])))[1:]
         sol = least_squares(
@@ -228,9 +248,21 @@ class _ARMAXOptions(Estimator):
         k0 = check_data(data, initial, max(layout.max_lag, nc), layout.width + nc)
         return initial, delay, layout, nc, k0
 
-    def _store(self, data: IOData, layout: Layout, delay: int, theta: np.ndarray, k0: int) -> None:
+    def _store(
+        self,
+        data: IOData,
+        layout: Layout,
+        delay: int,
+        theta: np.ndarray,
+        k0: int,
+        covariance: np.ndarray,
+        method: str,
+    ) -> None:
         a, b = layout.polynomials(theta[: layout.width], self.order)
-        self.model_ = PulseTransferFunction(a, b, delay, dt=data.dt)
+        w = layout.width
+        self.model_ = PulseTransferFunction(
+            a, b, delay, dt=data.dt, covariance=covariance[:w, :w], covariance_method=method
+        )
         self.c_ = np.concatenate(([1.0], theta[layout.width :]))
         self.noise_model_ = noise_transfer(a, self.c_, data.dt)
         self.coef_ = theta
@@ -261,6 +293,9 @@ class ARMAX(_ARMAXOptions):
         Relative tolerance of the passes and of the refinement.
     max_nfev : int
         Largest number of prediction-error evaluations of the refinement.
+    covariance : {"classical", "robust"}
+        sigma^2 (J^T J)^-1 from the Jacobian J of the prediction error at the
+        estimate, or its HAC sandwich (:mod:`feeddrive.ident.covariance`).
 
     Attributes
     ----------
@@ -272,6 +307,8 @@ class ARMAX(_ARMAXOptions):
         C/A, from the white noise to the output.
     coef_ : ndarray
         [ARX part in the regressor order of :class:`ARX`, c_1 .. c_nc].
+    covariance_ : ndarray
+        Their covariance; ``model_`` carries its leading (A, B) block.
     resid_ : ndarray, shape (n_rows_,)
         One-step prediction error (A y - B u)/C over the rows of the sum [output unit].
     noise_variance_ : float
@@ -300,6 +337,7 @@ class ARMAX(_ARMAXOptions):
         max_iter: int = 20,
         tol: float = 1e-8,
         max_nfev: int = 100,
+        covariance: CovarianceMethod = "classical",
     ) -> None:
         self.order = order
         self.delay = delay
@@ -309,11 +347,13 @@ class ARMAX(_ARMAXOptions):
         self.max_iter = max_iter
         self.tol = tol
         self.max_nfev = max_nfev
+        self.covariance = covariance
 
     def fit(self, data: IOData) -> ARMAX:
         """Fit the model to ``data``; return ``self``."""
         max_iter, tol = check_iterations(self.max_iter, self.tol)
         max_nfev, _ = check_iterations(self.max_nfev, self.tol)
+        method = check_method(self.covariance)
         _, delay, layout, nc, k0 = self._setup(data)
         fit = fit_noise_model(
             layout,
@@ -328,7 +368,9 @@ class ARMAX(_ARMAXOptions):
         )
         if not fit.converged:
             warnings.warn(f"ARMAX: {fit.reason}", ConvergenceWarning, stacklevel=2)
-        self._store(data, layout, delay, fit.theta, k0)
+        jac = prediction_jacobian(fit.theta, layout, nc, data.u, data.y, k0)
+        self.covariance_ = gauss_newton_covariance(jac, fit.resid, method)
+        self._store(data, layout, delay, fit.theta, k0, self.covariance_, method)
         self.resid_ = fit.resid
         self.noise_variance_ = float(fit.resid @ fit.resid) / fit.resid.size
         self.rank_ = fit.rank
@@ -438,7 +480,8 @@ class RecursiveARMAX(_ARMAXOptions):
             history,
         )
         theta[layout.width :] = reflect(np.concatenate(([1.0], theta[layout.width :])))[1:]
-        self._store(data, layout, delay, theta, k0)
+        cov = recursive_covariance(P, resid[k0:], float(self.forgetting), None)
+        self._store(data, layout, delay, theta, k0, cov, "classical")
         self.resid_ = resid[k0:]
         self.covariance_ = P
         if self.keep_history:

@@ -26,6 +26,7 @@ import numpy as np
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError
 from feeddrive.ident.base import Estimator
+from feeddrive.ident.covariance import CovarianceMethod, arx_covariance, check_method
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.regressor import INPUT, OUTPUT, Initial, Layout, check_data, check_initial
 
@@ -180,14 +181,22 @@ class ARX(Estimator):
         Start of the sum J: ``"skip"`` (default) from the first instant where
         every regressor is measured; ``"zero"`` from k = 0 with earlier samples
         zero (the paper's convention, for a system at rest before the test).
+    covariance : {"classical", "robust"}
+        The coefficients' covariance carried by ``model_``: ``"classical"``
+        sigma^2 (A^T A)^-1 from the QR's R factor (default), ``"robust"`` the
+        Newey-West HAC sandwich for coloured residuals
+        (:mod:`feeddrive.ident.covariance`).
 
     Attributes
     ----------
     model_ : PulseTransferFunction
-        The identified model.
+        The identified model, with the covariance of its coefficients.
     coef_ : ndarray
         Parameters in regressor order ([b_0?, a_1, b_1?, a_2, ...], see
         :mod:`feeddrive.ident.regressor`).
+    covariance_ : ndarray, shape (coef_.size, coef_.size)
+        Their covariance (NaN, with a RuntimeWarning, if the regressor is
+        rank-deficient).
     delay_ : int
         The delay used (estimated when ``delay="auto"``).
     equation_error_ : float
@@ -200,24 +209,36 @@ class ARX(Estimator):
     """
 
     def __init__(
-        self, order: int = 1, delay: int | Literal["auto"] = 1, initial: Initial = "skip"
+        self,
+        order: int = 1,
+        delay: int | Literal["auto"] = 1,
+        initial: Initial = "skip",
+        covariance: CovarianceMethod = "classical",
     ) -> None:
         self.order = order
         self.delay = delay
         self.initial = initial
+        self.covariance = covariance
 
     def fit(self, data: IOData) -> ARX:
         """Fit the model to ``data``; return ``self``."""
         from feeddrive.ident.delay import resolve_delay
 
         initial = check_initial(self.initial)
+        method = check_method(self.covariance)
         delay = resolve_delay(data, self.delay, self.order, initial)
         layout = Layout.arx(self.order, delay)
         fac = Factorization.of(data, layout, initial)
         theta, rank = fac.solve(layout.width)
         a, b = layout.polynomials(theta, self.order)
-        self.model_ = PulseTransferFunction(a, b, delay, dt=data.dt)
+        cov = arx_covariance(
+            fac, layout.width, rank, theta, method, data=data, initial=initial
+        )
+        self.model_ = PulseTransferFunction(
+            a, b, delay, dt=data.dt, covariance=cov, covariance_method=method
+        )
         self.coef_ = theta
+        self.covariance_ = cov
         self.delay_ = delay
         self.equation_error_ = fac.rss(layout.width) / fac.n_rows
         self.n_rows_ = fac.n_rows

@@ -32,6 +32,7 @@ from feeddrive.data import IOData
 from feeddrive.exceptions import ConvergenceWarning, ParameterError
 from feeddrive.ident.arx import ARX
 from feeddrive.ident.base import Estimator
+from feeddrive.ident.covariance import CovarianceMethod, check_method, instrumental_covariance
 from feeddrive.ident.delay import resolve_delay
 from feeddrive.ident.lagged import (
     check_one_experiment,
@@ -80,6 +81,10 @@ class IV(Estimator):
         Largest number of IV iterations after the LS start.
     tol : float
         Stop when the relative change of the parameters is below ``tol``.
+    covariance : {"classical", "robust"}
+        The asymptotic covariance sigma^2 M^-1 M^-T (M = Q^T Phi, sigma^2 of the
+        filtered equation error), or its HAC sandwich
+        (:func:`feeddrive.ident.covariance.instrumental_covariance`).
 
     Attributes
     ----------
@@ -88,6 +93,8 @@ class IV(Estimator):
         converge the stable iterate with the least response error.
     coef_ : ndarray
         Parameters in the regressor order of :class:`ARX`.
+    covariance_ : ndarray
+        Their covariance (also carried by ``model_``).
     start_ : PulseTransferFunction
         The least-squares model the iteration started from.
     delay_ : int
@@ -117,6 +124,7 @@ class IV(Estimator):
         prefilter: bool = True,
         max_iter: int = 20,
         tol: float = 1e-7,
+        covariance: CovarianceMethod = "classical",
     ) -> None:
         self.order = order
         self.delay = delay
@@ -124,11 +132,25 @@ class IV(Estimator):
         self.prefilter = prefilter
         self.max_iter = max_iter
         self.tol = tol
+        self.covariance = covariance
+
+    def _instruments(
+        self, data: IOData, layout: Layout, theta: np.ndarray, k0: int
+    ) -> tuple[np.ndarray, float, np.ndarray, np.ndarray, np.ndarray]:
+        """(x = B/A u, A's pole radius, Q of the instruments, filtered Phi, filtered y) at theta."""
+        a, b = layout.polynomials(theta, self.order)
+        a, radius = stabilized(a)
+        x = lfilter(b, a, data.u)
+        f = a if self.prefilter else np.ones(1)
+        uf, yf, xf = (lfilter([1.0], f, s) for s in (data.u, data.y, x))
+        q, _ = np.linalg.qr(regressor_matrix(layout, uf, xf, k0))
+        return x, radius, q, regressor_matrix(layout, uf, yf, k0), yf[k0:]
 
     def fit(self, data: IOData) -> IV:
         """Fit the model to ``data``; return ``self``."""
         initial = check_initial(self.initial)
         max_iter, tol = check_iterations(self.max_iter, self.tol)
+        method = check_method(self.covariance)
         check_one_experiment(data, "IV")
         delay = resolve_delay(data, self.delay, self.order, initial)
         layout = Layout.arx(self.order, delay)
@@ -140,18 +162,12 @@ class IV(Estimator):
         best = (np.inf, theta)
         while it < max_iter and step > tol:
             it += 1
-            a, b = layout.polynomials(theta, self.order)
-            a, radius = stabilized(a)
+            x, radius, q, phi, yf = self._instruments(data, layout, theta, k0)
             unstable += radius >= 1.0
-            x = lfilter(b, a, data.u)
             if radius < 1.0:
                 miss = data.y[k0:] - x[k0:]
                 best = min(best, (float(miss @ miss), theta), key=lambda c: c[0])
-            f = a if self.prefilter else np.ones(1)
-            uf, yf, xf = (lfilter([1.0], f, s) for s in (data.u, data.y, x))
-            q, _ = np.linalg.qr(regressor_matrix(layout, uf, xf, k0))
-            phi = regressor_matrix(layout, uf, yf, k0)
-            new, rank = solve_lstsq(q.T @ phi, q.T @ yf[k0:])
+            new, rank = solve_lstsq(q.T @ phi, q.T @ yf)
             step = relative_change(new, theta)
             theta = new
         self.converged_ = step <= tol
@@ -170,8 +186,14 @@ class IV(Estimator):
             )
         if not self.converged_:
             warnings.warn(f"IV: {self.reason_}", ConvergenceWarning, stacklevel=2)
+        _, _, q, phi, yf = self._instruments(data, layout, theta, k0)
+        self.covariance_ = instrumental_covariance(q, phi, yf - phi @ theta, method)
         self.model_ = PulseTransferFunction(
-            *layout.polynomials(theta, self.order), delay, dt=data.dt
+            *layout.polynomials(theta, self.order),
+            delay,
+            dt=data.dt,
+            covariance=self.covariance_,
+            covariance_method=method,
         )
         self.coef_ = theta
         self.start_ = start.model_

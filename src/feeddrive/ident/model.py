@@ -6,6 +6,15 @@ Coefficients are in ascending powers of q^-1 (the :func:`scipy.signal.lfilter`
 convention), so ``lfilter(b, a, u)`` simulates the model. The input delay
 ``delay = d`` means b_0 .. b_{d-1} are zero: the input first acts on the output
 d samples later.
+
+A model may carry the covariance of its free coefficients (``covariance``,
+set by every estimator), in the regressor order of
+:mod:`feeddrive.ident.regressor`: [b_0?, a_1, b_1?, a_2, ...], where b_i is
+present from the delay on and a_0 = 1 is fixed. ``a_std`` and ``b_std`` are
+the standard deviations aligned with ``a`` and ``b`` (0 where a coefficient is
+fixed), and :meth:`PulseTransferFunction.uncertainty` propagates the
+covariance to poles, zeros, resonances, gain and responses
+(:mod:`feeddrive.ident.uncertainty`).
 """
 
 from __future__ import annotations
@@ -50,6 +59,12 @@ class PulseTransferFunction:
         Input delay d in samples: b_0 .. b_{d-1} are zero.
     dt : float
         Sampling interval [s]. Keyword-only.
+    covariance : array_like, shape (p, p), optional
+        Covariance of the free coefficients, p = 2 m - delay + 1, in the
+        regressor order [b_0?, a_1, b_1?, a_2, ...] (see the module docstring);
+        NaN where the data do not determine it. Keyword-only.
+    covariance_method : {"classical", "robust"}, optional
+        How the covariance was estimated (see :mod:`feeddrive.ident.covariance`).
 
     Raises
     ------
@@ -62,6 +77,8 @@ class PulseTransferFunction:
     b: np.ndarray
     delay: int
     dt: float = field(kw_only=True)
+    covariance: np.ndarray | None = field(default=None, kw_only=True, repr=False)
+    covariance_method: str | None = field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         a = _coefficients("a", self.a)
@@ -86,6 +103,16 @@ class PulseTransferFunction:
         object.__setattr__(self, "b", b)
         object.__setattr__(self, "delay", delay)
         object.__setattr__(self, "dt", dt)
+        if self.covariance is not None:
+            p = 2 * (a.size - 1) - delay + 1
+            cov = np.array(self.covariance, dtype=float)
+            if cov.shape != (p, p):
+                raise ParameterError(
+                    f"covariance has shape {cov.shape}, must be ({p}, {p}): one row per free "
+                    f"coefficient of order {a.size - 1}, delay {delay}"
+                )
+            cov.setflags(write=False)
+            object.__setattr__(self, "covariance", cov)
 
     @property
     def order(self) -> int:
@@ -96,6 +123,69 @@ class PulseTransferFunction:
         return (
             f"PulseTransferFunction(order={self.order}, delay={self.delay}, dt={self.dt:g}, "
             f"a={np.array2string(self.a, precision=6)}, b={np.array2string(self.b, precision=6)})"
+        )
+
+    # ---------------------------------------------------------- uncertainty
+    def _std(self, kind: int) -> np.ndarray:
+        from feeddrive.ident.regressor import Layout
+
+        layout = Layout.arx(self.order, self.delay)
+        out = np.zeros(self.order + 1)
+        sd = (
+            np.full(layout.width, np.nan)
+            if self.covariance is None
+            else np.sqrt(np.clip(np.diag(self.covariance), 0.0, None))
+        )
+        pick = layout.kinds == kind
+        out[layout.lags[pick]] = sd[pick]
+        return out
+
+    @property
+    def a_std(self) -> np.ndarray:
+        """Standard deviations aligned with ``a`` (0 for a_0; NaN without a covariance)."""
+        from feeddrive.ident.regressor import OUTPUT
+
+        return self._std(OUTPUT)
+
+    @property
+    def b_std(self) -> np.ndarray:
+        """Standard deviations aligned with ``b`` (0 below the delay; NaN without a covariance)."""
+        from feeddrive.ident.regressor import INPUT
+
+        return self._std(INPUT)
+
+    def with_covariance(
+        self, covariance: Any, method: str | None = "classical"
+    ) -> PulseTransferFunction:
+        """The same model carrying ``covariance`` of its free coefficients (see the class)."""
+        return PulseTransferFunction(
+            self.a,
+            self.b,
+            self.delay,
+            dt=self.dt,
+            covariance=covariance,
+            covariance_method=method,
+        )
+
+    def uncertainty(
+        self,
+        level: float = 0.95,
+        method: str = "delta",
+        *,
+        n_draws: int = 2000,
+        seed: int | None = 0,
+        n_step: int | None = None,
+        f_hz: Any = None,
+    ) -> Any:
+        """Confidence of every derived number, from ``covariance``.
+
+        See :func:`feeddrive.ident.uncertainty.model_uncertainty` (same
+        parameters); returns a :class:`feeddrive.ident.uncertainty.Uncertainty`.
+        """
+        from feeddrive.ident.uncertainty import model_uncertainty
+
+        return model_uncertainty(
+            self, level, method, n_draws=n_draws, seed=seed, n_step=n_step, f_hz=f_hz
         )
 
     # ------------------------------------------------------------ responses
@@ -200,13 +290,33 @@ class PulseTransferFunction:
         return cls(den / den[0], b, den.size - num.size, dt=float(tf.dt))
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: ``a``, ``b`` (lists of floats), ``delay``, ``dt`` [s]."""
-        return {"a": self.a.tolist(), "b": self.b.tolist(), "delay": self.delay, "dt": self.dt}
+        """JSON-ready dict: ``a``, ``b`` (lists of floats), ``delay``, ``dt`` [s].
+
+        A model with a finite covariance adds ``covariance`` (list of rows) and
+        ``covariance_method``.
+        """
+        out: dict[str, Any] = {
+            "a": self.a.tolist(),
+            "b": self.b.tolist(),
+            "delay": self.delay,
+            "dt": self.dt,
+        }
+        if self.covariance is not None and np.isfinite(self.covariance).all():
+            out["covariance"] = self.covariance.tolist()
+            out["covariance_method"] = self.covariance_method
+        return out
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> PulseTransferFunction:
         """Inverse of :meth:`to_dict`."""
         try:
-            return cls(d["a"], d["b"], d["delay"], dt=d["dt"])
+            return cls(
+                d["a"],
+                d["b"],
+                d["delay"],
+                dt=d["dt"],
+                covariance=d.get("covariance"),
+                covariance_method=d.get("covariance_method"),
+            )
         except KeyError as exc:
             raise ParameterError(f"model dict lacks key {exc.args[0]!r}") from None

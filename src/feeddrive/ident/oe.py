@@ -37,6 +37,7 @@ from feeddrive.data import IOData
 from feeddrive.exceptions import ConvergenceWarning, ParameterError
 from feeddrive.ident.arx import ARX
 from feeddrive.ident.base import Estimator
+from feeddrive.ident.covariance import CovarianceMethod, check_method, gauss_newton_covariance
 from feeddrive.ident.delay import resolve_delay
 from feeddrive.ident.iv import check_iterations, stabilized
 from feeddrive.ident.lagged import (
@@ -86,6 +87,9 @@ class OutputError(Estimator):
     stability_margin : float
         A trial model with a pole of radius >= 1 - ``stability_margin`` is
         rejected, 0 < margin < 1.
+    covariance : {"classical", "robust"}
+        sigma^2 (J^T J)^-1 from the Jacobian J of the response error at the
+        optimum, or its HAC sandwich (:mod:`feeddrive.ident.covariance`).
 
     Attributes
     ----------
@@ -95,6 +99,8 @@ class OutputError(Estimator):
         The starting model (after reflecting unstable poles).
     coef_ : ndarray
         Parameters in the regressor order of :class:`ARX`.
+    covariance_ : ndarray
+        Their covariance (also carried by ``model_``).
     response_error_ : float
         Mean squared response error of ``model_`` over the rows [output unit^2].
     start_response_error_ : float
@@ -132,6 +138,7 @@ class OutputError(Estimator):
         max_iter: int = 100,
         tol: float = 1e-9,
         stability_margin: float = 1e-4,
+        covariance: CovarianceMethod = "classical",
     ) -> None:
         self.order = order
         self.delay = delay
@@ -140,6 +147,7 @@ class OutputError(Estimator):
         self.max_iter = max_iter
         self.tol = tol
         self.stability_margin = stability_margin
+        self.covariance = covariance
 
     def _start(self, data: IOData, delay: int, initial: Initial) -> PulseTransferFunction:
         if self.start is None:
@@ -171,6 +179,7 @@ class OutputError(Estimator):
         """Fit the model to ``data``; return ``self``."""
         initial = check_initial(self.initial)
         max_iter, tol = check_iterations(self.max_iter, self.tol)
+        method = check_method(self.covariance)
         if not 0.0 < self.stability_margin < 1.0:
             raise ParameterError(
                 f"stability_margin == {self.stability_margin!r}, must be in (0, 1)"
@@ -242,8 +251,14 @@ class OutputError(Estimator):
         if not converged:
             warnings.warn(f"output error: {self.reason_}", ConvergenceWarning, stacklevel=2)
         n_rows = len(data) - k0
+        jac = regressor_matrix(layout, lfilter([1.0], a, u), lfilter([1.0], a, yhat), k0)
+        self.covariance_ = gauss_newton_covariance(jac, r, method)
         self.model_ = PulseTransferFunction(
-            *layout.polynomials(theta, self.order), delay, dt=data.dt
+            *layout.polynomials(theta, self.order),
+            delay,
+            dt=data.dt,
+            covariance=self.covariance_,
+            covariance_method=method,
         )
         self.start_ = start
         self.coef_ = theta

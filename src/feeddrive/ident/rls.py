@@ -24,6 +24,7 @@ import numpy as np
 from feeddrive.data import IOData
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident.base import Estimator
+from feeddrive.ident.covariance import rls_covariance
 from feeddrive.ident.delay import resolve_delay
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.regressor import INPUT, Initial, Layout, check_data, check_initial
@@ -108,7 +109,8 @@ class RecursiveLeastSquares(Estimator):
     coef_ : ndarray
         Final parameters, in the regressor order of :class:`ARX`.
     model_ : PulseTransferFunction
-        The final model.
+        The final model; its ``covariance`` is P scaled by the residual
+        variance (:func:`feeddrive.ident.covariance.recursive_covariance`).
     covariance_ : ndarray
         Final P = U diag(D) U^T.
     delay_ : int
@@ -160,10 +162,16 @@ class RecursiveLeastSquares(Estimator):
             history,
         )
         self.coef_ = theta
-        self.model_ = PulseTransferFunction(
-            *layout.polynomials(theta, self.order), delay, dt=data.dt
-        )
         self.covariance_ = (U * D) @ U.T
+        self.model_ = PulseTransferFunction(
+            *layout.polynomials(theta, self.order),
+            delay,
+            dt=data.dt,
+            covariance=rls_covariance(
+                data, layout, k0, theta, self.covariance_, float(self.forgetting)
+            ),
+            covariance_method="classical",
+        )
         self.delay_ = delay
         self.n_rows_ = len(data) - k0
         if self.keep_history:
