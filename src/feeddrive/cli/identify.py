@@ -25,6 +25,11 @@ class Initial(StrEnum):
     zero = "zero"
 
 
+class Covariance(StrEnum):
+    classical = "classical"
+    robust = "robust"
+
+
 class Method(StrEnum):
     ls = "ls"
     iv = "iv"
@@ -107,6 +112,14 @@ def identify(
     json_out: Annotated[
         Path | None, typer.Option("--json", help="Also write the scan as JSON here ('-': stdout).")
     ] = None,
+    covariance: Annotated[
+        Covariance,
+        typer.Option(
+            "--covariance",
+            help="Coefficient covariance: classical (white residuals) or robust "
+            "(Newey-West HAC, for coloured residuals).",
+        ),
+    ] = Covariance.classical,
 ) -> None:
     """Fit pulse transfer functions of several orders, run the order tests, recommend an order."""
     scan_orders, scan_delay = parse_orders(orders), parse_delay(delay)
@@ -119,7 +132,12 @@ def identify(
         f"method {method.value}"
     )
     scan = order_scan(
-        data, orders=scan_orders, delay=scan_delay, initial=initial.value, method=method.value
+        data,
+        orders=scan_orders,
+        delay=scan_delay,
+        initial=initial.value,
+        method=method.value,
+        covariance=covariance.value,
     )
     result = scan.to_dict()
     # where the record came from, so that `feeddrive report` can show the model against it

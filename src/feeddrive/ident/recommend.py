@@ -20,7 +20,12 @@ A step of a measure from one order to the next is *large* when it is at least
     or more orders.
 ``pole_zero``
     The lowest order m whose successor m+1 has a pole within
-    ``cancellation_distance`` of a zero; abstains when no order has one.
+    ``cancellation_distance`` of a zero (the fixed-distance rule), or, when
+    the table has the column ``pole_zero_overlap``, a pole and a zero whose
+    ``cancellation_level`` confidence regions overlap (the confidence-region
+    rule, :func:`feeddrive.ident.uncertainty.regions_overlap`), whichever order
+    is lower; the reason names the rule that decided and reports the other;
+    abstains when no order has either.
 ``a_tilde``, ``step_response``
     Isermann's invariance: the lowest m whose step response barely changes from
     m to m+1 (relative change of A-tilde below ``a_tilde_tol``, resp. largest
@@ -87,6 +92,7 @@ class RecommendationRule:
     large_step: float = 10.0
     min_step: float = 2.0
     cancellation_distance: float = 0.05
+    cancellation_level: float = 0.95
     a_tilde_tol: float = 0.01
     step_tol: float = 0.02
     alpha: float = 0.05
@@ -108,6 +114,10 @@ class RecommendationRule:
             )
         if not 0 < self.alpha < 1:
             raise ParameterError(f"alpha == {self.alpha!r}, must be in (0, 1)")
+        if not 0 < self.cancellation_level < 1:
+            raise ParameterError(
+                f"cancellation_level == {self.cancellation_level!r}, must be in (0, 1)"
+            )
 
 
 def _g(x: float) -> str:
@@ -201,6 +211,27 @@ def _cancellation(pzd: np.ndarray, orders: np.ndarray, tol: float) -> Verdict:
     return Verdict(None, f"no pole within {_g(tol)} of a zero up to order {orders[-1]}")
 
 
+def _region_cancellation(
+    pzd: np.ndarray, overlap: np.ndarray, orders: np.ndarray, tol: float, level: float
+) -> Verdict:
+    """The fixed-distance rule beside the confidence-region rule; the lower order decides."""
+    fixed = _cancellation(pzd, orders, tol)
+    hits = [i for i in range(1, orders.size) if overlap[i] == 1.0]
+    pct = f"{100 * level:g} %"
+    if not hits:
+        region = f"no pole-zero pair with overlapping {pct} confidence regions"
+        return Verdict(fixed.order, f"{fixed.reason}; {region} (fixed-distance rule decided)"
+                       if fixed.order is not None else f"{fixed.reason}; {region}")
+    i = hits[0]
+    region = f"order {orders[i]} has a pole and a zero whose {pct} confidence regions overlap"
+    if fixed.order is None or int(orders[i - 1]) < fixed.order:
+        return Verdict(
+            int(orders[i - 1]), f"{region} (confidence-region rule decided); {fixed.reason}"
+        )
+    rule = "both rules" if fixed.order == int(orders[i - 1]) else "fixed-distance rule"
+    return Verdict(fixed.order, f"{fixed.reason}; {region} ({rule} decided)")
+
+
 def _invariance(change: np.ndarray, orders: np.ndarray, tol: float, what: str) -> Verdict:
     """``change[i]``: relative change from orders[i] to orders[i+1]."""
     finite = ~np.isnan(change)
@@ -285,7 +316,15 @@ def compute_verdicts(
         or _error_fall(clip["response_error"], orders, "response error", rule),
         "condition_number": deficient or _cond_rise(col["condition_number"], orders, rule),
         "determinant_ratio": deficient or _dv_fall(col["determinant_ratio"], orders, rule),
-        "pole_zero": _cancellation(col["pole_zero_distance"], orders, rule.cancellation_distance),
+        "pole_zero": _region_cancellation(
+            col["pole_zero_distance"],
+            table["pole_zero_overlap"].to_numpy(dtype=float),
+            orders,
+            rule.cancellation_distance,
+            rule.cancellation_level,
+        )
+        if "pole_zero_overlap" in table.columns
+        else _cancellation(col["pole_zero_distance"], orders, rule.cancellation_distance),
         "a_tilde": _invariance(a_change, orders, rule.a_tilde_tol, "A-tilde"),
         "step_response": _invariance(
             col["step_change"][1:], orders, rule.step_tol, "step response"

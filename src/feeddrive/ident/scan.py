@@ -15,7 +15,8 @@ regressor's condition number, determinant and rank.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+import warnings
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from types import MappingProxyType
@@ -29,6 +30,7 @@ from feeddrive.exceptions import ParameterError
 from feeddrive.ident import criteria
 from feeddrive.ident.armax import ARMAX
 from feeddrive.ident.arx import Factorization
+from feeddrive.ident.covariance import CovarianceMethod, arx_covariance, check_method
 from feeddrive.ident.delay import resolve_delay
 from feeddrive.ident.iv import IV
 from feeddrive.ident.model import PulseTransferFunction
@@ -36,6 +38,7 @@ from feeddrive.ident.oe import OutputError
 from feeddrive.ident.recommend import RecommendationRule, Verdict, compute_verdicts, recommend
 from feeddrive.ident.regressor import Initial, Layout, check_initial, n_params
 from feeddrive.ident.summary import html_table, scan_cells, text_table
+from feeddrive.ident.uncertainty import cancellation_overlap
 from feeddrive.validate.residuals import autocorrelation, ljung_box, whiteness_limit
 
 __all__ = ["METHODS", "Method", "OrderScan", "order_scan"]
@@ -95,6 +98,9 @@ class OrderScan:
         The estimator of every order.
     noise : Mapping[int, ndarray]
         The noise polynomial C = [1, c_1, ...] of each order (ARMAX only, else empty).
+    covariance_method : {"classical", "robust"}
+        How every model's coefficient covariance was estimated
+        (:mod:`feeddrive.ident.covariance`); :meth:`uncertainty` propagates it.
     """
 
     data: IOData
@@ -110,6 +116,25 @@ class OrderScan:
     _override: Verdict | None = field(default=None, repr=False)
     method: Method = "ls"
     noise: Mapping[int, np.ndarray] = field(default_factory=lambda: MappingProxyType({}))
+    covariance_method: CovarianceMethod = "classical"
+
+    def uncertainty(self, order: int, level: float = 0.95, method: str = "delta") -> Any:
+        """The :class:`~feeddrive.ident.uncertainty.Uncertainty` of the model of ``order``.
+
+        The 95 % delta-method one is computed once and kept (the table, the
+        JSON and the summary use it).
+        """
+        if order not in self.models:
+            raise ParameterError(
+                f"order == {order!r}, must be one of the orders scanned {list(self.orders)}"
+            )
+        if (level, method) == (0.95, "delta"):
+            return self._uncertainties[order]
+        return self.models[order].uncertainty(level, method)
+
+    @cached_property
+    def _uncertainties(self) -> dict[int, Any]:
+        return {m: self.models[m].uncertainty(0.95, "delta") for m in self.orders}
 
     @cached_property
     def table(self) -> pd.DataFrame:
@@ -125,7 +150,11 @@ class OrderScan:
         ``prediction_error`` (mean squared one-step prediction error of the
         method [output unit^2]; the equation error for LS and IV), and on it
         ``aic``, ``fpe``, ``bic``, ``whiteness_statistic`` and ``white``
-        (portmanteau test, :class:`feeddrive.validate.ResidualAnalysis`).
+        (portmanteau test, :class:`feeddrive.validate.ResidualAnalysis`);
+        ``pole_zero_overlap`` (1 when a pole's and a zero's
+        ``rule.cancellation_level`` confidence regions overlap, 0 when none
+        do, NaN without zeros or a finite covariance), ``gain`` and
+        ``gain_std`` (DC gain and its standard deviation).
         """
         s = {k: self._stats[k].to_numpy() for k in self._stats.columns}
         n = self.n_rows
@@ -163,6 +192,12 @@ class OrderScan:
                 "bic": [criteria.bic(x, n, p) for x, p in zip(pe, s["n_params"], strict=True)],
                 "whiteness_statistic": s["whiteness"],
                 "white": s["white"],
+                "pole_zero_overlap": [
+                    cancellation_overlap(self._uncertainties[m], self.rule.cancellation_level)
+                    for m in self.orders
+                ],
+                "gain": [self._uncertainties[m].gain for m in self.orders],
+                "gain_std": [self._uncertainties[m].gain_std for m in self.orders],
             },
             index=pd.Index(self.orders, name="order"),
         )
@@ -247,6 +282,8 @@ class OrderScan:
                 **({"c": self.noise[m][1:].tolist()} if m in self.noise else {}),
                 **{k: num(t.at[m, k]) for k in _JSON_STATS},
                 "white": bool(t.at[m, "white"]),
+                **_uncertainty_keys(self.models[m], self._uncertainties[m], num),
+                "covariance_method": self.covariance_method,
             }
             for m in self.orders
         ]
@@ -280,6 +317,20 @@ _JSON_STATS = (
 )
 
 
+def _uncertainty_keys(
+    model: PulseTransferFunction, unc: Any, num: Callable[[float], float | None]
+) -> dict[str, Any]:
+    """The JSON keys of one order's standard deviations (aligned with a[1:], b, poles)."""
+    return {
+        "a_std": [num(x) for x in model.a_std[1:]],
+        "b_std": [num(x) for x in model.b_std],
+        "pole_std": [[num(x) for x in sd] for sd in unc.pole_std],
+        "resonances": [{k: num(v) for k, v in r.to_dict().items()} for r in unc.resonances],
+        "gain": num(unc.gain),
+        "gain_std": num(unc.gain_std),
+    }
+
+
 def _max_lag(n_rows: int) -> int:
     """Largest lag of the whiteness test: WHITENESS_LAGS, at most a quarter of the rows."""
     return max(1, min(WHITENESS_LAGS, n_rows // 4))
@@ -295,7 +346,14 @@ class _Fit:
 
 
 def _fit_order(
-    data: IOData, fac: Factorization, m: int, d: int, initial: Initial, method: Method, hi: int
+    data: IOData,
+    fac: Factorization,
+    m: int,
+    d: int,
+    initial: Initial,
+    method: Method,
+    hi: int,
+    covariance: CovarianceMethod = "classical",
 ) -> _Fit:
     """Fit order ``m`` on the scan's rows; the factorisation gives its regressor's statistics."""
     p = n_params(m, d)
@@ -309,13 +367,22 @@ def _fit_order(
     }
     estimator = METHODS[method]
     if estimator is None:
-        model = PulseTransferFunction(*fac.layout.polynomials(theta, m), d, dt=data.dt)
+        with warnings.catch_warnings():  # a rank-deficient order: its rank is in the table
+            warnings.simplefilter("ignore", RuntimeWarning)
+            cov = arx_covariance(fac, p, rank, theta, covariance, data=data, initial=initial)
+        model = PulseTransferFunction(
+            *fac.layout.polynomials(theta, m),
+            d,
+            dt=data.dt,
+            covariance=cov,
+            covariance_method=covariance,
+        )
         rss = fac.rss(p)
         return _Fit(model, {**stats, "rss": rss, "pe_sse": rss})
     # one experiment only (the estimators check it)
     # the same rows for every order: with "skip", order m starts where order hi does
     rows_m = data if initial == "zero" else data[hi - m :]
-    est = estimator(order=m, delay=d, initial=initial).fit(rows_m)
+    est = estimator(order=m, delay=d, initial=initial, covariance=covariance).fit(rows_m)
     resid = est.resid_[-fac.n_rows :]  # the method's prediction error
     stats.update(
         n_params=est.n_params_,
@@ -358,6 +425,7 @@ def order_scan(
     initial: Initial = "skip",
     rule: RecommendationRule | None = None,
     method: Method = "ls",
+    covariance: CovarianceMethod = "classical",
 ) -> OrderScan:
     """Fit a model of each order on the same rows and run the order tests.
 
@@ -380,12 +448,17 @@ def order_scan(
         Estimator of every order: equation-error least squares (:class:`ARX`,
         default), :class:`IV`, :class:`ARMAX` (noise order = order) or
         :class:`OutputError`, each with its default options.
+    covariance : {"classical", "robust"}
+        The coefficients' covariance every model carries: classical (white
+        residuals; for LS from the factorisation's R, p x p triangular solves)
+        or the Newey-West HAC sandwich (:mod:`feeddrive.ident.covariance`).
 
     Returns
     -------
     OrderScan
     """
     initial = check_initial(initial)
+    covariance = check_method(covariance)
     if method not in METHODS:
         raise ParameterError(f"method == {method!r}, must be one of {list(METHODS)}")
     orders = _check_orders(orders)
@@ -393,7 +466,7 @@ def order_scan(
     d = resolve_delay(data, delay, hi, initial, max_delay=lo)
     Layout.arx(lo, d)  # checks the delay against the lowest order
     fac = Factorization.of(data, Layout.arx(hi, d), initial)
-    fits = [_fit_order(data, fac, m, d, initial, method, hi) for m in orders]
+    fits = [_fit_order(data, fac, m, d, initial, method, hi, covariance) for m in orders]
     parts = [part for part in _experiments(data) if len(part) > fac.k0]
     a_t, b_t = _side_by_side([fit.model for fit in fits], hi + 1)
     # every model's equation error (its sum of squares, autocorrelation) and response error
@@ -424,4 +497,5 @@ def order_scan(
         noise=MappingProxyType(
             {m: fit.noise for m, fit in zip(orders, fits, strict=True) if fit.noise is not None}
         ),
+        covariance_method=covariance,
     )

@@ -10,7 +10,7 @@ import numpy as np
 if TYPE_CHECKING:
     from feeddrive.ident.scan import OrderScan
 
-__all__ = ["format_roots", "scan_cells", "text_table", "html_table"]
+__all__ = ["format_roots", "scan_cells", "uncertainty_rows", "text_table", "html_table"]
 
 
 def _num(x: float) -> str:
@@ -49,8 +49,49 @@ def scan_cells(scan: OrderScan) -> tuple[list[str], list[tuple[str, list[str]]]]
         ("AIC", [f"{x:.2f}" if np.isfinite(x) else "-" for x in t.aic]),
         ("FPE", [_num(x) for x in t.fpe]),
         ("BIC", [f"{x:.2f}" if np.isfinite(x) else "-" for x in t.bic]),
+        *uncertainty_rows(scan),
     ]
     return ["Model order, m", *map(str, scan.orders)], rows
+
+
+def _pm(x: float, sd: float, digits: int = 5) -> str:
+    """``x ± sd`` (``x`` alone when sd is not finite)."""
+    if not np.isfinite(x):
+        return "-"
+    return f"{x:.{digits}g} ± {sd:.2g}" if np.isfinite(sd) else f"{x:.{digits}g} ± ?"
+
+
+def uncertainty_rows(scan: OrderScan) -> list[tuple[str, list[str]]]:
+    """Rows of the coefficients, DC gain and resonances of every order, each ± one sigma."""
+    orders = scan.orders
+    unc = {m: scan.uncertainty(m) for m in orders}
+    models = scan.models
+
+    def coefficients(m: int, kind: str) -> str:
+        g = models[m]
+        values, sds = (g.a, g.a_std) if kind == "a" else (g.b, g.b_std)
+        first = 1 if kind == "a" else g.delay
+        return "\n".join(_pm(values[i], sds[i]) for i in range(first, g.order + 1))
+
+    return [
+        ("a ± σ", [coefficients(m, "a") for m in orders]),
+        ("b ± σ", [coefficients(m, "b") for m in orders]),
+        ("DC gain ± σ", [_pm(unc[m].gain, unc[m].gain_std) for m in orders]),
+        (
+            "Resonance [Hz] ± σ",
+            [
+                "\n".join(_pm(r.frequency_hz, r.frequency_std, 4) for r in unc[m].resonances) or "-"
+                for m in orders
+            ],
+        ),
+        (
+            "Damping ± σ",
+            [
+                "\n".join(_pm(r.damping, r.damping_std, 3) for r in unc[m].resonances) or "-"
+                for m in orders
+            ],
+        ),
+    ]
 
 
 def text_table(header: list[str], rows: list[tuple[str, list[str]]]) -> str:

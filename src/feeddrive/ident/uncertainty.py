@@ -48,6 +48,7 @@ __all__ = [
     "check_level",
     "normal_quantile",
     "regions_overlap",
+    "cancellation_overlap",
 ]
 
 METHODS = ("delta", "monte-carlo")
@@ -208,7 +209,8 @@ def regions_overlap(
     d = np.array([p.real - z.real, p.imag - z.imag])
     if not (np.isfinite(cov_p).all() and np.isfinite(cov_z).all()):
         return False
-    both_real = cov_p[1, 1] <= 0.0 and cov_z[1, 1] <= 0.0 and abs(d[1]) <= 1e-300
+    flat = 1e-12 * (cov_p[0, 0] + cov_z[0, 0])
+    both_real = cov_p[1, 1] <= flat and cov_z[1, 1] <= flat and abs(p.imag) + abs(z.imag) == 0.0
     if both_real:
         q = normal_quantile(level)
         return bool(abs(d[0]) <= q * (math.sqrt(max(cov_p[0, 0], 0.0)) + math.sqrt(max(cov_z[0, 0], 0.0))))
@@ -571,3 +573,27 @@ def model_uncertainty(
     return Uncertainty(
         model, level, method, n_draws=n_draws, seed=seed, n_step=n_step, f_hz=f_hz
     )
+
+
+def cancellation_overlap(unc: Uncertainty, level: float) -> float:
+    """1.0 if a pole and a zero of the model have overlapping ``level`` regions, else 0.0.
+
+    NaN when the model has no zeros or its root covariances are not finite.
+    Pairs whose centres lie farther apart than the sum of their regions'
+    major semi-axes are rejected without the ellipse test.
+    """
+    if unc.zeros.size == 0 or unc.poles.size == 0:
+        return math.nan
+    if not (np.isfinite(unc.pole_cov).all() and np.isfinite(unc.zero_cov).all()):
+        return math.nan
+    reach = math.sqrt(_chi2_quantile(level, 2))
+
+    def major(cov: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.clip(np.linalg.eigvalsh(cov)[:, -1], 0.0, None))
+
+    rp, rz = major(unc.pole_cov), major(unc.zero_cov)
+    dist = np.abs(unc.poles[:, None] - unc.zeros[None, :])
+    for i, j in zip(*np.nonzero(dist <= reach * (rp[:, None] + rz[None, :])), strict=True):
+        if regions_overlap(unc.poles[i], unc.pole_cov[i], unc.zeros[j], unc.zero_cov[j], level):
+            return 1.0
+    return 0.0
