@@ -231,9 +231,7 @@ class ARX(Estimator):
         fac = Factorization.of(data, layout, initial)
         theta, rank = fac.solve(layout.width)
         a, b = layout.polynomials(theta, self.order)
-        cov = arx_covariance(
-            fac, layout.width, rank, theta, method, data=data, initial=initial
-        )
+        cov = arx_covariance(fac, layout.width, rank, theta, method, data=data, initial=initial)
         self.model_ = PulseTransferFunction(
             a, b, delay, dt=data.dt, covariance=cov, covariance_method=method
         )

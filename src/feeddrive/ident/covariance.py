@@ -196,7 +196,9 @@ def least_squares_covariance(
         return nan_covariance(p, f"{n_rows} rows for {p} coefficients leave no degree of freedom")
     rinv = triangular_inverse(r)
     if rinv is None:
-        return nan_covariance(p, f"the regressor is rank-deficient (its R factor is singular, p = {p})")
+        return nan_covariance(
+            p, f"the regressor is rank-deficient (its R factor is singular, p = {p})"
+        )
     w = rinv / scale[:, None]  # (A^T A)^-1 = w w^T
     out = (rss / (n_rows - p)) * (w @ w.T)
     return 0.5 * (out + out.T)
@@ -218,9 +220,12 @@ def gauss_newton_covariance(
     n, p = jac.shape
     norm = np.sqrt(np.einsum("ij,ij->j", jac, jac))
     if not np.isfinite(jac).all() or norm.min(initial=np.inf) == 0.0:
-        return nan_covariance(p, "a column of the Jacobian is zero or not finite (a coefficient "
-                              "the data do not determine)")
-    r = np.linalg.qr(jac / norm, mode="r")
+        return nan_covariance(
+            p,
+            "a column of the Jacobian is zero or not finite (a coefficient "
+            "the data do not determine)",
+        )
+    r = np.asarray(np.linalg.qr(jac / norm, mode="r"))
     rinv = triangular_inverse(r)
     if rinv is None:
         return nan_covariance(p, f"the Jacobian is rank-deficient (p = {p} coefficients)")
@@ -302,7 +307,8 @@ def instrumental_covariance(
     u, s, vt = np.linalg.svd(m)
     if not np.isfinite(s).all() or s.min() <= RANK_TOL * s.max():
         return nan_covariance(
-            p, "the instruments are (nearly) uncorrelated with a regressor column (Q^T Phi singular)"
+            p,
+            "the instruments are (nearly) uncorrelated with a regressor column (Q^T Phi singular)",
         )
     minv = (vt.T / s) @ u.T
     return sandwich(minv, q, resid, method, lags=lags)
@@ -334,7 +340,12 @@ def recursive_covariance(
 
 
 def rls_covariance(
-    data: IOData, layout: Layout, k0: int, theta: np.ndarray, p_matrix: np.ndarray, forgetting: float
+    data: IOData,
+    layout: Layout,
+    k0: int,
+    theta: np.ndarray,
+    p_matrix: np.ndarray,
+    forgetting: float,
 ) -> np.ndarray:
     """:func:`recursive_covariance` of a recursive least-squares run over rows k0 .. n-1.
 

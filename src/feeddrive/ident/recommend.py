@@ -220,8 +220,12 @@ def _region_cancellation(
     pct = f"{100 * level:g} %"
     if not hits:
         region = f"no pole-zero pair with overlapping {pct} confidence regions"
-        return Verdict(fixed.order, f"{fixed.reason}; {region} (fixed-distance rule decided)"
-                       if fixed.order is not None else f"{fixed.reason}; {region}")
+        return Verdict(
+            fixed.order,
+            f"{fixed.reason}; {region} (fixed-distance rule decided)"
+            if fixed.order is not None
+            else f"{fixed.reason}; {region}",
+        )
     i = hits[0]
     region = f"order {orders[i]} has a pole and a zero whose {pct} confidence regions overlap"
     if fixed.order is None or int(orders[i - 1]) < fixed.order:

@@ -138,7 +138,8 @@ def _root_gradients(poly: np.ndarray, roots: np.ndarray) -> np.ndarray:
 def _complex_cov(grad: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """2 x 2 covariances of (Re, Im) of complex quantities with gradients ``grad`` (n, p)."""
     g = np.stack((grad.real, grad.imag), axis=1)  # (n, 2, p)
-    return np.einsum("nip,pq,njq->nij", g, cov, g)
+    out = np.einsum("nip,pq,njq->nij", g, cov, g)
+    return 0.5 * (out + np.swapaxes(out, 1, 2))
 
 
 def _var(grad: np.ndarray, cov: np.ndarray) -> np.ndarray:
@@ -213,7 +214,9 @@ def regions_overlap(
     both_real = cov_p[1, 1] <= flat and cov_z[1, 1] <= flat and abs(p.imag) + abs(z.imag) == 0.0
     if both_real:
         q = normal_quantile(level)
-        return bool(abs(d[0]) <= q * (math.sqrt(max(cov_p[0, 0], 0.0)) + math.sqrt(max(cov_z[0, 0], 0.0))))
+        return bool(
+            abs(d[0]) <= q * (math.sqrt(max(cov_p[0, 0], 0.0)) + math.sqrt(max(cov_z[0, 0], 0.0)))
+        )
     from scipy.optimize import minimize_scalar
 
     k = _chi2_quantile(level, 2)
@@ -224,6 +227,7 @@ def regions_overlap(
             return -float(d @ np.linalg.solve(m, d))
         except np.linalg.LinAlgError:
             return -math.inf
+
     best = minimize_scalar(neg, bounds=(1e-9, 1.0 - 1e-9), method="bounded")
     return bool(-best.fun <= 1.0)
 
@@ -365,7 +369,8 @@ class Uncertainty:
                 return np.full((n, 2, 2), np.nan)
             parts = np.stack((x.real, x.imag), axis=2)  # (draws, n, 2)
             c = parts - parts.mean(axis=0)
-            return np.einsum("kni,knj->nij", c, c) / (x.shape[0] - 1)
+            out = np.einsum("kni,knj->nij", c, c) / (x.shape[0] - 1)
+            return 0.5 * (out + np.swapaxes(out, 1, 2))
 
         self.pole_cov = cov2(pole_draws, self.poles.size)
         self.zero_cov = cov2(zero_draws, self.zeros.size)
@@ -465,7 +470,7 @@ class Uncertainty:
         )
 
     def draw_models(self, n: int | None = None) -> list[PulseTransferFunction]:
-        """Models drawn from the covariance (the first ``n`` of :attr:`draws`), for Monte Carlo use."""
+        """Models drawn from the covariance (the first ``n`` of :attr:`draws`), for a Monte Carlo."""
         a, b = self._drawn_polynomials()
         g, n = self.model, self.n_draws if n is None else int(n)
         return [PulseTransferFunction(a[k], b[k], g.delay, dt=g.dt) for k in range(min(n, len(a)))]
@@ -493,9 +498,7 @@ class Uncertainty:
             "covariance_method": self.model.covariance_method,
             "poles": roots(self.poles, self.pole_std, self.pole_cov),
             "zeros": roots(self.zeros, self.zero_std, self.zero_cov),
-            "resonances": [
-                {k: num(v) for k, v in r.to_dict().items()} for r in self.resonances
-            ],
+            "resonances": [{k: num(v) for k, v in r.to_dict().items()} for r in self.resonances],
             "gain": num(self.gain),
             "gain_std": num(self.gain_std),
             "a_tilde": num(self.a_tilde),
@@ -511,7 +514,9 @@ class Uncertainty:
             "coefficients:",
         ]
         lines += [f"  a{i} = {g.a[i]: .6g} +- {g.a_std[i]:.3g}" for i in range(1, g.order + 1)]
-        lines += [f"  b{i} = {g.b[i]: .6g} +- {g.b_std[i]:.3g}" for i in range(g.delay, g.order + 1)]
+        lines += [
+            f"  b{i} = {g.b[i]: .6g} +- {g.b_std[i]:.3g}" for i in range(g.delay, g.order + 1)
+        ]
         lines.append("poles:")
         for z, s in zip(self.poles, self.pole_std, strict=True):
             lines.append(f"  {z.real: .5f} {z.imag:+.5f}j  +- ({s[0]:.2g}, {s[1]:.2g})")
@@ -570,9 +575,7 @@ def model_uncertainty(
         If the model has no covariance, ``level`` is outside (0, 1), or
         ``method`` is unknown.
     """
-    return Uncertainty(
-        model, level, method, n_draws=n_draws, seed=seed, n_step=n_step, f_hz=f_hz
-    )
+    return Uncertainty(model, level, method, n_draws=n_draws, seed=seed, n_step=n_step, f_hz=f_hz)
 
 
 def cancellation_overlap(unc: Uncertainty, level: float) -> float:
