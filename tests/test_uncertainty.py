@@ -138,7 +138,7 @@ def test_resonance_of_the_uncertainty_matches_the_pole_table() -> None:
 
 def test_drawn_models_spread_like_the_covariance() -> None:
     model = ARX(order=3, delay=1).fit(_record(2000, 0.05, 6)).model_
-    drawn = model.uncertainty("monte-carlo" and 0.95, "monte-carlo", n_draws=3000).draw_models()
+    drawn = model.uncertainty(0.95, "monte-carlo", n_draws=3000).draw_models()
     a1 = np.array([g.a[1] for g in drawn])
     assert np.std(a1) == pytest.approx(model.a_std[1], rel=0.06)
 

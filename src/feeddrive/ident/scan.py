@@ -328,6 +328,11 @@ def _uncertainty_keys(
         "resonances": [{k: num(v) for k, v in r.to_dict().items()} for r in unc.resonances],
         "gain": num(unc.gain),
         "gain_std": num(unc.gain_std),
+        "covariance": (
+            model.covariance.tolist()
+            if model.covariance is not None and np.isfinite(model.covariance).all()
+            else None
+        ),
     }
 
 

@@ -424,22 +424,36 @@ class Uncertainty:
     @cached_property
     def step(self) -> Band:
         """The unit-step response over k = 0 .. n_step-1 with its band [output unit]."""
-        g, n = self.model, self.n_step
-        h = g.step(n)
+        return self.response(np.ones(self.n_step))
+
+    def response(self, u: Any) -> Band:
+        """The free-run response from rest to the input ``u`` with its band; x is time [s].
+
+        Delta method: dy/db_j = q^-j u / A, dy/da_i = -q^-i y / A (two filters
+        and shifts); Monte Carlo: every draw simulated.
+        """
+        g = self.model
+        u = np.asarray(u, dtype=float)
+        n = u.size
+        y = g.simulate(u)
+        t = np.arange(n) * g.dt
         if self.method == "monte-carlo":
             a, b = self._drawn_polynomials()
-            hs = np.array([lfilter(bk, ak, np.ones(n)) for ak, bk in zip(a, b, strict=True)])
-            lo, hi = self._interval(hs)
-            return Band(np.arange(n) * g.dt, h, np.nanstd(hs, axis=0, ddof=1), lo, hi)
-        unit = lfilter([1.0], g.a, np.ones(n))
-        w = lfilter([1.0], g.a, h)
-        grad = np.zeros((n, g.order + 1, 2))
+            ys = np.array([lfilter(bk, ak, u) for ak, bk in zip(a, b, strict=True)])
+            lo, hi = self._interval(ys)
+            return Band(t, y, np.nanstd(ys, axis=0, ddof=1), lo, hi)
+        fu = lfilter([1.0], g.a, u)
+        fy = lfilter([1.0], g.a, y)
+        grad = np.zeros((n, self._cov.shape[0]))
         for j in range(g.order + 1):
-            grad[j:, j, 0] = unit[: n - j]
-            grad[j:, j, 1] = -w[: n - j]
-        full = grad[:, :, 0] @ self._sb + grad[:, :, 1] @ self._sa
-        sd = np.sqrt(np.clip(_var(full, self._cov), 0.0, None))
-        return Band(np.arange(n) * g.dt, h, sd, h - self._q * sd, h + self._q * sd)
+            shifted_u = np.concatenate((np.zeros(j), fu[: n - j]))
+            shifted_y = np.concatenate((np.zeros(j), fy[: n - j]))
+            grad += (
+                shifted_u[:, None] * self._sb[j][None, :]
+                - shifted_y[:, None] * self._sa[j][None, :]
+            )
+        sd = np.sqrt(np.clip(_var(grad, self._cov), 0.0, None))
+        return Band(t, y, sd, y - self._q * sd, y + self._q * sd)
 
     @cached_property
     def frequency_response(self) -> tuple[Band, Band]:
@@ -470,7 +484,7 @@ class Uncertainty:
         )
 
     def draw_models(self, n: int | None = None) -> list[PulseTransferFunction]:
-        """Models drawn from the covariance (the first ``n`` of :attr:`draws`), for a Monte Carlo."""
+        """Models drawn from the covariance (the first ``n`` of :attr:`draws`)."""
         a, b = self._drawn_polynomials()
         g, n = self.model, self.n_draws if n is None else int(n)
         return [PulseTransferFunction(a[k], b[k], g.delay, dt=g.dt) for k in range(min(n, len(a)))]

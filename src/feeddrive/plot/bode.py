@@ -59,6 +59,7 @@ def plot_bode(
     u_unit: str = "",
     y_unit: str = "",
     title: str = "frequency response",
+    band_level: float | None = 0.95,
 ) -> Plot:
     """Magnitude and phase of identified models, with the true response and its resonance.
 
@@ -78,6 +79,10 @@ def plot_bode(
         display units (e.g. (cm/s)/V).
     title : str
         Figure title.
+    band_level : float or None, default 0.95
+        Around each model that carries a covariance, its ``band_level``
+        confidence band (delta method, :meth:`PulseTransferFunction.uncertainty`);
+        None: no bands.
 
     Returns
     -------
@@ -85,6 +90,8 @@ def plot_bode(
         For each label (and ``"linearized drive"`` for the truth) curves
         ``"<label> magnitude"`` (panel ``"magnitude"``, dB) and
         ``"<label> phase"`` (panel ``"phase"``, degrees, unwrapped), x in Hz;
+        for a model with a band also ``"<label> magnitude lower"``/``upper``
+        and ``"<label> phase lower"``/``upper``;
         ``marks["resonance_hz"]`` and ``marks["resonance_zeta"]`` when the
         truth resonates.
     """
@@ -107,8 +114,26 @@ def plot_bode(
         phase = np.degrees(np.unwrap(np.angle(h)))
         curves[f"{label} magnitude"] = Curve(f_hz, mag, "magnitude")
         curves[f"{label} phase"] = Curve(f_hz, phase, "phase")
-        ax_mag.semilogx(f_hz, mag, label=label, **style)
+        lines = ax_mag.semilogx(f_hz, mag, label=label, **style)
         ax_phase.semilogx(f_hz, phase, **style)
+        model = models.get(label)
+        cov = getattr(model, "covariance", None)
+        if band_level is not None and cov is not None and np.isfinite(cov).all():
+            bands = model.uncertainty(band_level, f_hz=f_hz).frequency_response
+            shift = {"magnitude": 20.0 * np.log10(factor), "phase": phase[0] - bands[1].value[0]}
+            for ax, band, panel in ((ax_mag, bands[0], "magnitude"), (ax_phase, bands[1], "phase")):
+                lo, hi = band.lower + shift[panel], band.upper + shift[panel]
+                curves[f"{label} {panel} lower"] = Curve(f_hz, lo, panel)
+                curves[f"{label} {panel} upper"] = Curve(f_hz, hi, panel)
+                ax.fill_between(
+                    f_hz,
+                    lo,
+                    hi,
+                    color=lines[0].get_color(),
+                    alpha=0.2,
+                    lw=0,
+                    label=f"{label}: {100 * band_level:g} % band" if panel == "magnitude" else None,
+                )
     marks: dict[str, float] = {}
     peak = resonance(truth) if truth is not None else None
     if peak is not None:

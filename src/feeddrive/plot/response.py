@@ -64,6 +64,7 @@ def plot_response(
     title: str | None = None,
     system_label: str = "simulated drive",
     model_label: str | None = None,
+    band_level: float | None = 0.95,
 ) -> Plot:
     """Figure of a record's output beside a model's response to the same input.
 
@@ -77,13 +78,17 @@ def plot_response(
         Legend label of the record's output.
     model_label : str, optional
         Legend label of the model's response; default ``"order-m model"``.
+    band_level : float or None, default 0.95
+        For a model that carries a covariance, the ``band_level`` confidence
+        band of its response (delta method); None: no band.
 
     Returns
     -------
     Plot
         Curves ``system_label`` and ``model_label`` (panel ``"output"``, time
         [s] against the output in display units) and ``"input"`` (panel
-        ``"input"``, in display units).
+        ``"input"``, in display units); with a band also ``"<model_label>
+        lower"`` and ``"<model_label> upper"``.
     """
     data, model = comparison.data, comparison.model
     y_name, y_unit = _signal_label(data, "output")
@@ -109,6 +114,20 @@ def plot_response(
     ax["output"].plot(
         t, curves[model_label].y, "--o", color="tab:red", lw=1.1, ms=2.8, label=model_label
     )
+    cov = getattr(model, "covariance", None)
+    if band_level is not None and cov is not None and np.isfinite(cov).all():
+        band = model.uncertainty(band_level).response(comparison.u)
+        curves[f"{model_label} lower"] = Curve(t, band.lower * fy, "output")
+        curves[f"{model_label} upper"] = Curve(t, band.upper * fy, "output")
+        ax["output"].fill_between(
+            t,
+            band.lower * fy,
+            band.upper * fy,
+            color="tab:red",
+            alpha=0.2,
+            lw=0,
+            label=f"{100 * band_level:g} % band",
+        )
     ax["output"].set_ylabel(f"{y_name} [{shown_y}]")
     ax["output"].legend(loc="best", fontsize="small")
     ax["output"].grid(True, alpha=0.3)

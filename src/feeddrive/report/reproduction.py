@@ -47,6 +47,7 @@ from feeddrive.report.sections import (
     order_plots,
     order_table,
     roots_table,
+    uncertainty_table,
     validation_table,
     verdict_table,
 )
@@ -279,6 +280,9 @@ def _identification_section(
             paper=paper_reference(exp),
         ),
         f"{key}_roots": roots_table(f"{title}: poles and zeros", scan.models, printed),
+        f"{key}_uncertainty": uncertainty_table(
+            f"{title}: uncertainty of every order (± one standard deviation)", scan.models
+        ),
         f"{key}_verdicts": verdict_table(f"{title}: verdicts of our order tests", scan.verdicts),
     }
     tables.update(own)

@@ -36,6 +36,7 @@ from feeddrive.report.sections import (
     order_plots,
     order_table,
     roots_table,
+    uncertainty_table,
     validation_plots,
     validation_table,
     verdict_table,
@@ -76,11 +77,16 @@ class IdentificationResult:
 
     @property
     def models(self) -> dict[int, PulseTransferFunction]:
-        """Each order's model, rebuilt from its coefficients."""
+        """Each order's model, rebuilt from its coefficients (and covariance, when stored)."""
         dt, delay = float(self.raw["dt"]), int(self.raw["delay"])
         return {
             int(o["order"]): PulseTransferFunction(
-                np.array([1.0, *o["a"]]), np.array(o["b"]), delay, dt=dt
+                np.array([1.0, *o["a"]]),
+                np.array(o["b"]),
+                delay,
+                dt=dt,
+                covariance=o.get("covariance"),  # results before issue 14 have none
+                covariance_method=o.get("covariance_method"),
             )
             for o in self.raw["orders"]
         }
@@ -191,11 +197,12 @@ def result_report(
         tables=[
             order_table("order tests", table, output_unit=y_unit),
             roots_table("poles and zeros", models),
+            uncertainty_table("uncertainty of every order (± one standard deviation)", models),
             verdict_table("verdicts of the order tests", verdicts),
         ],
         images=[
             image(plots["orders"], "order-test quantities against the model order"),
-            image(plots["pole_zero"], "poles and zeros of every order"),
+            image(plots["pole_zero"], "poles and zeros of every order (3-sigma ellipses)"),
             image(plots["bode"], f"frequency response of the order-{m} model"),
         ],
     )

@@ -34,6 +34,7 @@ __all__ = [
     "order_plots",
     "order_table",
     "roots_table",
+    "uncertainty_table",
     "validation_plots",
     "validation_table",
     "verdict_table",
@@ -122,6 +123,41 @@ def roots_table(
             rows.append(["", "paper", format_roots(poles), format_roots(zeros)])
             classes.append("paper")
     return Table(caption, ["order", "", "poles", "zeros"], rows, classes)
+
+
+def _pm(value: float, sd: float, digits: int = 5) -> str:
+    if not np.isfinite(value):
+        return "-"
+    return f"{value:.{digits}g} ± {sd:.2g}" if np.isfinite(sd) else f"{value:.{digits}g} ± ?"
+
+
+def uncertainty_table(caption: str, models: Mapping[int, Any]) -> Table:
+    """Each order's coefficients, DC gain and resonances with ± one standard deviation.
+
+    Models without a covariance (results saved before it was stored) show "-".
+    """
+    rows: list[list[str | float | int | None]] = []
+    for order, g in sorted(models.items()):
+        if g.covariance is None:
+            rows.append([order, "-", "-", "-", "-"])
+            continue
+        unc = g.uncertainty()
+        a = [_pm(g.a[i], g.a_std[i]) for i in range(1, g.order + 1)]
+        b = [_pm(g.b[i], g.b_std[i]) for i in range(g.delay, g.order + 1)]
+        res = [
+            f"{_pm(r.frequency_hz, r.frequency_std, 4)} Hz, ζ {_pm(r.damping, r.damping_std, 3)}"
+            for r in unc.resonances
+        ]
+        rows.append(
+            [
+                order,
+                "\n".join(a),
+                "\n".join(b),
+                _pm(unc.gain, unc.gain_std),
+                "\n".join(res) or "-",
+            ]
+        )
+    return Table(caption, ["order", "a ± σ", "b ± σ", "DC gain ± σ", "resonances ± σ"], rows)
 
 
 def verdict_table(caption: str, verdicts: Mapping[str, Verdict]) -> Table:
