@@ -122,15 +122,26 @@ def hac_meat(
     n, _ = scores.shape
     lags = newey_west_lags(n) if lags is None else int(lags)
     bounds = np.cumsum([0, *(segments or [n])])
-    meat = scores.T @ scores
-    for lag in range(1, lags + 1):
-        weight = 1.0 - lag / (lags + 1.0)
-        gamma = np.zeros_like(meat)
-        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
-            if hi - lo > lag:
-                gamma += scores[lo + lag : hi].T @ scores[lo : hi - lag]
-        meat += weight * (gamma + gamma.T)
-    return meat
+    meat = np.zeros((scores.shape[1], scores.shape[1]))
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        g = scores[lo:hi]
+        meat += g.T @ _bartlett_smooth(g, lags)
+    return 0.5 * (meat + meat.T)
+
+
+def _bartlett_smooth(g: np.ndarray, lags: int) -> np.ndarray:
+    """h_k = sum_j w_|k-j| g_j with Bartlett weights w_l = 1 - l/(L + 1), zero outside the rows.
+
+    The triangle is two boxes of L + 1 ones convolved (divided by L + 1): two
+    moving sums by cumulative sums, O(n p) instead of O(n p L).
+    """
+    n, width = lags + 1, g.shape[0]
+    pad = np.zeros((n, g.shape[1]))
+    c = np.cumsum(np.vstack((pad, g, pad)), axis=0)
+    ahead = c[n:] - c[:-n]  # sum of g over k .. k + L (rows of the padded record)
+    c2 = np.cumsum(np.vstack((np.zeros((1, g.shape[1])), ahead)), axis=0)
+    both = c2[n:] - c2[:-n]  # then over k - L .. k
+    return both[:width] / n
 
 
 def sandwich(

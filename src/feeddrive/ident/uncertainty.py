@@ -205,7 +205,7 @@ def regions_overlap(
     q the normal quantile. Otherwise the ellipses (x - c)^T C^-1 (x - c) <= k,
     k the chi-square(2) quantile, overlap unless some lambda in (0, 1) gives
     d^T (k C_p/(1 - lambda) + k C_z/lambda)^-1 d > 1 (d = p - z; Gilitschenski
-    and Hanebeck's test, 2014), found by a bounded scalar search.
+    and Hanebeck's test, 2014), searched on 512 values of lambda.
     """
     d = np.array([p.real - z.real, p.imag - z.imag])
     if not (np.isfinite(cov_p).all() and np.isfinite(cov_z).all()):
@@ -217,19 +217,20 @@ def regions_overlap(
         return bool(
             abs(d[0]) <= q * (math.sqrt(max(cov_p[0, 0], 0.0)) + math.sqrt(max(cov_z[0, 0], 0.0)))
         )
-    from scipy.optimize import minimize_scalar
-
     k = _chi2_quantile(level, 2)
+    # d^T M(lambda)^-1 d for the 2 x 2 M = k (C_p/(1 - lambda) + C_z/lambda), on a fine grid
+    # of lambda (the function is concave: the grid's maximum is within O(h^2) of the true one)
+    lam = _LAMBDA_GRID[:, None, None]
+    m = k * (cov_p[None] / (1.0 - lam) + cov_z[None] / lam)
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] ** 2
+    quad = m[:, 1, 1] * d[0] ** 2 - 2.0 * m[:, 0, 1] * d[0] * d[1] + m[:, 0, 0] * d[1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.where(det > 0, quad / det, np.inf)
+    return bool(np.max(value) <= 1.0)
 
-    def neg(lam: float) -> float:
-        m = k * (cov_p / (1.0 - lam) + cov_z / lam)
-        try:
-            return -float(d @ np.linalg.solve(m, d))
-        except np.linalg.LinAlgError:
-            return -math.inf
 
-    best = minimize_scalar(neg, bounds=(1e-9, 1.0 - 1e-9), method="bounded")
-    return bool(-best.fun <= 1.0)
+#: The lambdas of the ellipse-overlap test (open interval (0, 1), denser near its ends).
+_LAMBDA_GRID = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, 514)[1:-1])
 
 
 class Uncertainty:

@@ -1,0 +1,104 @@
+"""What the coefficient covariance costs the order scan, in one process (issue 14).
+
+Run: ``.venv/bin/python benchmarks/bench_uncertainty.py [--samples 1000000]``. BLAS is
+pinned to one thread. Measured, each the best of ``--repeat`` runs:
+
+* the order scan over orders 1-10 with every test (as ``bench_ident.py``), which now
+  includes every order's covariance from the shared R factor, its delta-method
+  propagation (poles, zeros, resonances, gain, A-tilde) and the confidence-region
+  pole-zero test;
+* that covariance work alone, on the same factorisation: per order the p x p
+  triangular solves, the model carrying it, the propagation and the region test;
+* the scan with ``covariance="robust"`` (the HAC sandwich needs the explicit
+  regressor of every order: stated, not bounded).
+
+The ratio reported is covariance / (scan - covariance): what it adds to the scan
+without it. Issue 14's bar: below 10 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+from scipy.signal import lfilter
+from threadpoolctl import threadpool_limits
+
+from feeddrive import IOData, order_scan
+from feeddrive.ident.arx import Factorization
+from feeddrive.ident.covariance import arx_covariance
+from feeddrive.ident.model import PulseTransferFunction
+from feeddrive.ident.recommend import RecommendationRule
+from feeddrive.ident.regressor import Layout, n_params
+from feeddrive.ident.uncertainty import cancellation_overlap
+
+ORDERS = range(1, 11)
+
+
+def best_of(fn: Callable[[], object], repeat: int) -> float:
+    """Shortest wall time of ``repeat`` calls [s]."""
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def make_data(n: int) -> IOData:
+    """The fourth-order drive-like system of bench_ident.py, 1 % output noise."""
+    rng = np.random.default_rng(0)
+    a = np.real(np.poly([0.94, 0.79, 0.397 + 0.880j, 0.397 - 0.880j]))
+    b = np.array([0.0, 0.02, 0.05, -0.03, 0.01])
+    u = rng.standard_normal(n)
+    y = lfilter(b, a, u)
+    return IOData(u=u, y=y + 0.01 * np.std(y) * rng.standard_normal(n), dt=0.004)
+
+
+def scan(data: IOData, covariance: str = "classical") -> None:
+    s = order_scan(data, orders=ORDERS, delay=1, covariance=covariance)
+    s.table  # noqa: B018 - every test, the covariance's included
+    s.verdicts  # noqa: B018
+    s.recommended  # noqa: B018
+
+
+def covariance_only(data: IOData, fac: Factorization) -> None:
+    level = RecommendationRule().cancellation_level
+    for m in ORDERS:
+        p = n_params(m, 1)
+        theta, rank = fac.solve(p)
+        cov = arx_covariance(fac, p, rank, theta)
+        a, b = fac.layout.polynomials(theta, m)
+        model = PulseTransferFunction(a, b, 1, dt=data.dt, covariance=cov)
+        cancellation_overlap(model.uncertainty(), level)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=1_000_000)
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    data = make_data(args.samples)
+    with threadpool_limits(limits=1), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scan(data[:5000])  # compile the numba kernels
+        fac = Factorization.of(data, Layout.arx(ORDERS[-1], 1), "skip")
+        t_scan = best_of(lambda: scan(data), args.repeat)
+        t_cov = best_of(lambda: covariance_only(data, fac), args.repeat)
+        t_robust = best_of(lambda: scan(data, "robust"), 1)
+    base = t_scan - t_cov
+    print(f"{args.samples} samples, orders {ORDERS.start}-{ORDERS.stop - 1}, one thread")
+    print(f"  order scan, every test (covariance included) {t_scan * 1e3:9.1f} ms")
+    print(f"  of which the covariance and its propagation  {t_cov * 1e3:9.2f} ms")
+    print(f"  covariance / (scan without it)               {100 * t_cov / base:9.2f} %")
+    print(
+        f"  order scan with covariance='robust'          {t_robust * 1e3:9.1f} ms "
+        f"({t_robust / t_scan:.1f} x)"
+    )
+
+
+if __name__ == "__main__":
+    main()
