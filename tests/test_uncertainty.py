@@ -258,3 +258,56 @@ def test_identify_table_shows_plus_minus_sigma(csv_file: Path) -> None:
     assert "DC gain ± σ" in result.stdout and "Resonance [Hz] ± σ" in result.stdout
     bad = CliRunner().invoke(app, [*args, "--covariance", "hac"])
     assert bad.exit_code == 2
+
+
+# ------------------------------------------------------------ figures, page
+def test_pole_zero_map_draws_three_sigma_ellipses_around_every_root() -> None:
+    from feeddrive.plot import plot_pole_zero
+
+    model = ARX(order=3, delay=1).fit(_record(800, 0.2, 12)).model_
+    plot = plot_pole_zero({3: model})
+    unc = model.uncertainty()
+    ex, ey = plot.curves["pole ellipses m=3"].x, plot.curves["pole ellipses m=3"].y
+    first = slice(0, 73)  # the first pole's outline
+    dx, dy = ex[first] - unc.poles[0].real, ey[first] - unc.poles[0].imag
+    mahalanobis = np.einsum(
+        "ik,ij,jk->k", np.vstack((dx, dy)), np.linalg.inv(unc.pole_cov[0]), np.vstack((dx, dy))
+    )
+    np.testing.assert_allclose(mahalanobis, 9.0, rtol=1e-6)
+    assert "zero ellipses m=3" in plot.curves
+    bare = PulseTransferFunction(model.a, model.b, 1, dt=model.dt)
+    assert "pole ellipses m=3" not in plot_pole_zero({3: bare}).curves
+
+
+def test_bode_and_response_figures_draw_the_bands() -> None:
+    from feeddrive.plot import plot_bode, plot_response
+    from feeddrive.validate import compare
+
+    data = _record(800, 0.2, 13)
+    model = ARX(order=3, delay=1).fit(data).model_
+    f = np.geomspace(0.1, 50.0, 60)
+    bode = plot_bode({"m3": model}, f_hz=f)
+    mag = model.uncertainty(f_hz=f).frequency_response[0]
+    np.testing.assert_allclose(bode.curves["m3 magnitude upper"].y, mag.upper)
+    assert np.all(bode.curves["m3 magnitude lower"].y < bode.curves["m3 magnitude"].y)
+    response = plot_response(compare(model, data[:200]), model_label="m3")
+    lower, upper = response.curves["m3 lower"].y, response.curves["m3 upper"].y
+    assert np.all(lower <= response.curves["m3"].y + 1e-12) and np.any(upper > lower)
+    band = model.uncertainty().response(data.u[:200])
+    np.testing.assert_allclose(upper, band.upper)  # unit 'output unit': no display factor
+
+
+def test_report_of_a_saved_result_rebuilds_the_covariance(csv_file: Path, tmp_path: Path) -> None:
+    from feeddrive.report.result import load_result, result_report
+
+    out = tmp_path / "scan.json"
+    args = ["identify", str(csv_file), "--input", "vrv", "--output", "v_p", "--orders", "2-4"]
+    assert CliRunner().invoke(app, [*args, "--json", str(out)]).exit_code == 0
+    result = load_result(out)
+    model = result.models[3]
+    assert model.covariance is not None and model.covariance_method == "classical"
+    sections, plots = result_report(result)
+    captions = [t.caption for t in sections[0].tables]
+    assert any("± one standard deviation" in c for c in captions)
+    assert "pole ellipses m=3" in plots["pole_zero"].curves
+    assert "order 3 magnitude upper" in plots["bode"].curves

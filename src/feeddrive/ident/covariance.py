@@ -40,7 +40,6 @@ import warnings
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from scipy.linalg import solve_triangular
 
 from feeddrive.data import IOData
 from feeddrive.exceptions import ParameterError
@@ -101,6 +100,8 @@ def triangular_inverse(r: np.ndarray) -> np.ndarray | None:
     d = np.abs(np.diag(r))
     if d.size == 0 or not np.isfinite(r).all() or d.min() <= RANK_TOL * d.max():
         return None
+    from scipy.linalg import solve_triangular
+
     return solve_triangular(r, np.eye(r.shape[0]), lower=False)
 
 
@@ -294,7 +295,9 @@ def arx_covariance(
     if data is None:
         raise ParameterError("covariance == 'robust' needs the record (data) for the scores")
     phi, y, sizes = least_squares_rows(data, fac.layout, initial, fac.k0, p)
-    w = solve_triangular(fac.r[:p, :p], np.eye(p), lower=False) / fac.scale[:p, None]
+    rinv = triangular_inverse(fac.r[:p, :p])
+    assert rinv is not None  # the classical covariance above was finite
+    w = rinv / fac.scale[:p, None]
     bread = w @ w.T  # (A^T A)^-1
     return sandwich(bread, phi, y - phi @ theta, "robust", lags=lags, segments=sizes)
 
