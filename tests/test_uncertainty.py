@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.signal import lfilter
 from typer.testing import CliRunner
 
@@ -29,6 +31,7 @@ from feeddrive.ident.covariance import newey_west_lags
 from feeddrive.ident.lagged import regressor_matrix
 from feeddrive.ident.regressor import Layout
 from feeddrive.ident.uncertainty import regions_overlap
+from ident_systems import stable_systems
 
 A3 = np.real(np.poly([0.85 * np.exp(0.4j), 0.85 * np.exp(-0.4j), 0.5]))
 B3 = np.array([0.0, 1.0, 0.5, 0.2])
@@ -311,3 +314,21 @@ def test_report_of_a_saved_result_rebuilds_the_covariance(csv_file: Path, tmp_pa
     assert any("± one standard deviation" in c for c in captions)
     assert "pole ellipses m=3" in plots["pole_zero"].curves
     assert "order 3 magnitude upper" in plots["bode"].curves
+
+
+@given(system=stable_systems(max_order=5), seed=st.integers(0, 2**16))
+def test_covariance_is_symmetric_positive_and_aligned_for_any_stable_system(system, seed) -> None:
+    a, b, d = system
+    rng = np.random.default_rng(seed)
+    u = rng.standard_normal(400)
+    y = lfilter(b, a, u) + lfilter([1.0], a, 0.05 * rng.standard_normal(400))
+    model = ARX(order=a.size - 1, delay=d).fit(IOData(u=u, y=y, dt=0.01)).model_
+    cov = model.covariance
+    np.testing.assert_array_equal(cov, cov.T)
+    assert np.linalg.eigvalsh(cov).min() > -1e-12 * np.abs(cov).max()
+    assert model.a_std[0] == 0.0 and np.all(model.b_std[:d] == 0.0)
+    assert np.all(model.a_std[1:] > 0) and np.all(model.b_std[d:] > 0)
+    unc = model.uncertainty()
+    assert unc.pole_std.shape == (model.poles.size, 2) and len(unc.resonances) == int(
+        np.sum(model.poles.imag > 1e-9 * np.maximum(1.0, np.abs(model.poles)))
+    )

@@ -22,6 +22,11 @@ def _lti_response(system: Any, f_hz: NDArray[np.float64]) -> NDArray[np.complex1
     return np.asarray(system(point), dtype=complex).reshape(f_hz.shape)
 
 
+def _has_covariance(cov: Any) -> bool:
+    """Whether a model's ``covariance`` is a finite matrix (a band can be drawn)."""
+    return cov is not None and bool(np.isfinite(np.asarray(cov, dtype=float)).all())
+
+
 def resonance(system: Any) -> tuple[float, float] | None:
     """Natural frequency [Hz] and damping ratio of an LTI system's least-damped pole pair.
 
@@ -118,7 +123,7 @@ def plot_bode(
         ax_phase.semilogx(f_hz, phase, **style)
         model = models.get(label)
         cov = getattr(model, "covariance", None)
-        if band_level is not None and cov is not None and np.isfinite(cov).all():
+        if band_level is not None and model is not None and _has_covariance(cov):
             bands = model.uncertainty(band_level, f_hz=f_hz).frequency_response
             shift = {"magnitude": 20.0 * np.log10(factor), "phase": phase[0] - bands[1].value[0]}
             for ax, band, panel in ((ax_mag, bands[0], "magnitude"), (ax_phase, bands[1], "phase")):
