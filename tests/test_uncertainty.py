@@ -70,6 +70,11 @@ def test_scan_covariance_from_the_shared_factor_equals_the_single_fit() -> None:
         np.testing.assert_allclose(scan.models[m].covariance, single.covariance_, rtol=1e-9)
         np.testing.assert_allclose(scan.models[m].a_std, single.model_.a_std, rtol=1e-9)
     assert scan.models[3].a_std[0] == 0.0 and scan.models[3].b_std[0] == 0.0
+    robust = order_scan(data, orders=range(1, 5), delay=1, covariance="robust")
+    for m in (2, 4):  # with "skip" the scan's rows of order m start where order 4's do
+        single = ARX(order=m, delay=1, covariance="robust").fit(data[4 - m :])
+        np.testing.assert_allclose(robust.models[m].covariance, single.covariance_, rtol=1e-9)
+    assert robust.to_dict()["orders"][0]["covariance_method"] == "robust"
 
 
 def test_rls_covariance_is_p_scaled_by_the_residual_variance_and_matches_batch() -> None:

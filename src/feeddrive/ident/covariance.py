@@ -283,18 +283,23 @@ def arx_covariance(
     data: IOData | None = None,
     initial: Initial = "skip",
     lags: int | None = None,
+    rows: tuple[np.ndarray, np.ndarray, list[int]] | None = None,
 ) -> np.ndarray:
     """Covariance of the least-squares coefficients of the first ``p`` columns of ``fac``.
 
     ``classical`` needs only the factor (p x p triangular solves); ``robust``
-    also the record (``data``, ``initial``), to form the scores phi_k e_k.
+    also the record (``data``, ``initial``), to form the scores phi_k e_k, or
+    its explicit ``rows`` (:func:`least_squares_rows` of at least ``p``
+    columns: a scan builds them once for every order).
     """
     cov = least_squares_covariance(fac.r[:p, :p], fac.scale[:p], fac.rss(p), fac.n_rows, rank)
     if method == "classical" or not np.isfinite(cov).all():
         return cov
-    if data is None:
-        raise ParameterError("covariance == 'robust' needs the record (data) for the scores")
-    phi, y, sizes = least_squares_rows(data, fac.layout, initial, fac.k0, p)
+    if rows is None:
+        if data is None:
+            raise ParameterError("covariance == 'robust' needs the record (data) for the scores")
+        rows = least_squares_rows(data, fac.layout, initial, fac.k0, p)
+    phi, y, sizes = rows[0][:, :p], rows[1], rows[2]
     rinv = triangular_inverse(fac.r[:p, :p])
     assert rinv is not None  # the classical covariance above was finite
     w = rinv / fac.scale[:p, None]

@@ -30,7 +30,12 @@ from feeddrive.exceptions import ParameterError
 from feeddrive.ident import criteria
 from feeddrive.ident.armax import ARMAX
 from feeddrive.ident.arx import Factorization
-from feeddrive.ident.covariance import CovarianceMethod, arx_covariance, check_method
+from feeddrive.ident.covariance import (
+    CovarianceMethod,
+    arx_covariance,
+    check_method,
+    least_squares_rows,
+)
 from feeddrive.ident.delay import resolve_delay
 from feeddrive.ident.iv import IV
 from feeddrive.ident.model import PulseTransferFunction
@@ -359,6 +364,7 @@ def _fit_order(
     method: Method,
     hi: int,
     covariance: CovarianceMethod = "classical",
+    rows: tuple[np.ndarray, np.ndarray, list[int]] | None = None,
 ) -> _Fit:
     """Fit order ``m`` on the scan's rows; the factorisation gives its regressor's statistics."""
     p = n_params(m, d)
@@ -374,7 +380,9 @@ def _fit_order(
     if estimator is None:
         with warnings.catch_warnings():  # a rank-deficient order: its rank is in the table
             warnings.simplefilter("ignore", RuntimeWarning)
-            cov = arx_covariance(fac, p, rank, theta, covariance, data=data, initial=initial)
+            cov = arx_covariance(
+                fac, p, rank, theta, covariance, data=data, initial=initial, rows=rows
+            )
         model = PulseTransferFunction(
             *fac.layout.polynomials(theta, m),
             d,
@@ -471,7 +479,12 @@ def order_scan(
     d = resolve_delay(data, delay, hi, initial, max_delay=lo)
     Layout.arx(lo, d)  # checks the delay against the lowest order
     fac = Factorization.of(data, Layout.arx(hi, d), initial)
-    fits = [_fit_order(data, fac, m, d, initial, method, hi, covariance) for m in orders]
+    rows = (  # the robust LS covariance's scores: the largest order's regressor, built once
+        least_squares_rows(data, fac.layout, initial, fac.k0, fac.layout.width)
+        if covariance == "robust" and METHODS[method] is None
+        else None
+    )
+    fits = [_fit_order(data, fac, m, d, initial, method, hi, covariance, rows) for m in orders]
     parts = [part for part in _experiments(data) if len(part) > fac.k0]
     a_t, b_t = _side_by_side([fit.model for fit in fits], hi + 1)
     # every model's equation error (its sum of squares, autocorrelation) and response error
