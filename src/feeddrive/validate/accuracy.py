@@ -33,10 +33,12 @@ __all__ = [
     "AccuracyMap",
     "DEFAULT_AMPLITUDES",
     "INPUTS",
+    "InputSpec",
     "SIGNALS",
     "Runs",
     "accuracy_map",
     "check_amplitudes",
+    "check_output",
     "check_signals",
     "line_phase_grid",
     "model_resonance_hz",
@@ -46,10 +48,37 @@ __all__ = [
 
 #: the signal shapes of a map, in the paper's order of mention
 SIGNALS = ("step", "rect", "tri", "prbs", "chirp", "sine")
-#: the drive's inputs a map can vary: input -> (default output, unit, position loop)
-INPUTS: dict[str, tuple[str, str, str]] = {
-    "vrv": ("v_p", "V", "open"),
-    "fl": ("x_p", "N", "open"),
+
+
+@dataclass(frozen=True)
+class InputSpec:
+    """How a map varies one input of the drive (the paper's two experiments).
+
+    Attributes
+    ----------
+    output : str
+        Default compared output column.
+    unit : str
+        SI unit of the input.
+    position_loop : str
+        The position loop during the runs.
+    delay : int
+        Input delay of the identified models [samples] (b_0 .. b_{d-1} zero).
+    paper_step : float
+        Height of the paper's identification step [unit of the input].
+    """
+
+    output: str
+    unit: str
+    position_loop: str
+    delay: int
+    paper_step: float
+
+
+#: the drive's inputs a map can vary: V_rv (Table 1) and F_L, position loop open (Table 2)
+INPUTS: dict[str, InputSpec] = {
+    "vrv": InputSpec("v_p", "V", "open", 2, 1.0),
+    "fl": InputSpec("x_p", "N", "open", 1, 10230.0),
 }
 #: default peaks per input: 12 log-spaced, around the paper's 1.0 V and 10230 N steps
 DEFAULT_AMPLITUDES: dict[str, np.ndarray] = {
@@ -223,7 +252,7 @@ def _run_chunk(
     """Simulate some cells (one task): their drive figures, inputs and outputs."""
     from feeddrive.validate.cells import drive_figures
 
-    loop = INPUTS[input][2]
+    loop = INPUTS[input].position_loop
     rows, us, ys = [], np.empty((len(cells), samples)), np.empty((len(cells), samples))
     for i, (name, amplitude, phase) in enumerate(cells):
         s = test_signal(name, amplitude, dt=dt, samples=samples, resonance_hz=resonance_hz)
@@ -491,9 +520,7 @@ def accuracy_map(
     ParameterError
         For an unknown input or signal, or amplitudes that are not all > 0.
     """
-    if input not in INPUTS:
-        raise ParameterError(f"input == {input!r}, must be one of {', '.join(INPUTS)}")
-    output = INPUTS[input][0] if output is None else output
+    output = check_output(input, output)
     model, n = _model_and_samples(model, samples)
     names = check_signals(signals)
     amps = check_amplitudes(DEFAULT_AMPLITUDES[input] if amplitudes is None else amplitudes)
@@ -502,7 +529,6 @@ def accuracy_map(
         raise ParameterError(f"polarity_tol == {polarity_tol}, must be in [0, 1)")
     f_res = model_resonance_hz(model)
     cells = [(s, float(a), float(p)) for s in names for a in amps for p in phases]
-    _check_output(input, output)
     runs = simulate_runs(
         drive,
         cells,
@@ -518,11 +544,21 @@ def accuracy_map(
     return AccuracyMap(frame, model, input, output, float(model.dt), n, f_res)
 
 
-def _check_output(input: str, output: str) -> None:
-    """Raise ParameterError unless ``output`` is a column the drive records."""
+def check_output(input: str, output: str | None) -> str:
+    """The compared output column for ``input`` (its default when None), checked.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown input, or an output the drive does not record.
+    """
     from feeddrive.sim.record import UNITS
 
+    if input not in INPUTS:
+        raise ParameterError(f"input == {input!r}, must be one of {', '.join(INPUTS)}")
+    if output is None:
+        return INPUTS[input].output
     allowed = [c for c in UNITS if c not in ("t", "x_r", input)]
     if output not in allowed:
-        names = ", ".join(allowed)
-        raise ParameterError(f"output == {output!r}, must be a simulated column: {names}")
+        raise ParameterError(f"output == {output!r}, must be a simulated column: {', '.join(allowed)}")
+    return output
