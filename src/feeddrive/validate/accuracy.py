@@ -560,5 +560,7 @@ def check_output(input: str, output: str | None) -> str:
         return INPUTS[input].output
     allowed = [c for c in UNITS if c not in ("t", "x_r", input)]
     if output not in allowed:
-        raise ParameterError(f"output == {output!r}, must be a simulated column: {', '.join(allowed)}")
+        raise ParameterError(
+            f"output == {output!r}, must be a simulated column: {', '.join(allowed)}"
+        )
     return output

@@ -163,7 +163,10 @@ def _identify(
 
     try:
         scan = order_scan(
-            IOData(u, y, dt=dt), orders=orders, delay=delay, initial=initial  # type: ignore[arg-type]
+            IOData(u, y, dt=dt),
+            orders=orders,
+            delay=delay,
+            initial=initial,  # type: ignore[arg-type]
         )
         return scan.models[scan.recommended_order], ""
     except FeedDriveError as exc:
@@ -249,7 +252,9 @@ def cross_validity(
         drive, [("step", spec.paper_step, IDENTIFICATION_PHASE)], resonance_hz=1.0, **kw
     )
     paper_model, paper_reason = _identify(step.u[0], step.y[0], dt, orders, delay, initial)
-    f_res = model_resonance_hz(paper_model) if paper_model is not None else drive.params.resonance_hz
+    f_res = (
+        model_resonance_hz(paper_model) if paper_model is not None else drive.params.resonance_hz
+    )
     cells = [(s, float(a), float(p)) for s, a in cands for p in phases]
     ident_cells = [(s, float(a), IDENTIFICATION_PHASE) for s, a in cands]
     on_grid = bool(np.any(phases == IDENTIFICATION_PHASE))
@@ -261,8 +266,14 @@ def cross_validity(
         progress=progress,
         **kw,
     )
-    runs = Runs(grid.frame.iloc[: len(cells)].reset_index(drop=True), grid.u[: len(cells)],
-                grid.y[: len(cells)], grid.dt, input, output)
+    runs = Runs(
+        grid.frame.iloc[: len(cells)].reset_index(drop=True),
+        grid.u[: len(cells)],
+        grid.y[: len(cells)],
+        grid.dt,
+        input,
+        output,
+    )
     index = {
         (r.signal, r.amplitude, r.line_phase): i for i, r in enumerate(grid.frame.itertuples())
     }
