@@ -360,6 +360,15 @@ class AccuracyMap:
     samples: int
     resonance_hz: float
 
+    @classmethod
+    def from_runs(
+        cls, model: Any, runs: Runs, *, resonance_hz: float, polarity_tol: float = 0.01
+    ) -> AccuracyMap:
+        """The map of ``model`` on runs already simulated (their sine at ``resonance_hz``)."""
+        frame = runs.judge(model, polarity_tol)
+        n = int(runs.y.shape[1])
+        return cls(frame, model, runs.input, runs.output, runs.dt, n, float(resonance_hz))
+
     @property
     def signals(self) -> tuple[str, ...]:
         """The signals of the map, in its order."""
@@ -540,8 +549,7 @@ def accuracy_map(
         client=client,
         progress=progress,
     )
-    frame = runs.judge(model, polarity_tol)
-    return AccuracyMap(frame, model, input, output, float(model.dt), n, f_res)
+    return AccuracyMap.from_runs(model, runs, resonance_hz=f_res, polarity_tol=polarity_tol)
 
 
 def check_output(input: str, output: str | None) -> str:

@@ -101,6 +101,8 @@ class CrossValidity:
         paper's step's under ``"paper"``.
     runs : Runs
         The validation grid (every experiment at every line phase).
+    resonance_hz : float
+        Frequency of the grid's sine runs [Hz] (the paper's step model's resonance).
     max_rms : float
         The RMS ratio at or below which a model holds on a run.
     """
@@ -109,6 +111,7 @@ class CrossValidity:
     reference: dict[str, Any]
     models: dict[Any, Any]
     runs: Runs
+    resonance_hz: float
     max_rms: float
 
     def recommend_experiment(self) -> ExperimentChoice:
@@ -308,4 +311,6 @@ def cross_validity(
     frame = frame.sort_values(
         ["share_valid", "amplitude", "_signal"], ascending=[False, True, True], kind="stable"
     ).drop(columns="_signal")
-    return CrossValidity(frame.reset_index(drop=True), reference, models, runs, float(max_rms))
+    return CrossValidity(
+        frame.reset_index(drop=True), reference, models, runs, float(f_res), float(max_rms)
+    )
