@@ -20,6 +20,7 @@ from . import (
     report,  # noqa: E402,F401
     reproduce,  # noqa: E402,F401
     simulate,  # noqa: E402,F401
+    validity,  # noqa: E402,F401
 )
 from ._app import app
 

@@ -18,9 +18,9 @@ from .design import figures_table
 from .paper import comparison_table
 from .report import output_folder
 
-#: progress steps: one per experiment, the controller design, then the two of
-#: write_reproduction (page, files)
-STEPS = len(EXPERIMENTS) + 3
+#: progress steps: one per experiment, the controller design, one accuracy map per
+#: experiment, then the two of write_reproduction (page, files)
+STEPS = 2 * len(EXPERIMENTS) + 3
 
 
 @app.command("reproduce")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,6 +43,7 @@ __all__ = [
     "phase_verdict",
     "pole_spread",
     "reversal_relation",
+    "validity_page",
 ]
 
 #: largest distance of a paired pole from the paper's at which a phase meets the
@@ -215,6 +217,43 @@ class AccuracyStudy:
     crosses: dict[str, CrossValidity]
     spreads: dict[str, PoleSpread]
     relations: dict[str, ReversalRelation]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: per experiment the envelope, shares, recommendation, spread, relation."""
+        out: dict[str, Any] = {}
+        for key, amap in self.maps.items():
+            env = amap.envelope(MAX_RMS)
+            spread, rel = self.spreads[key], self.relations[key]
+            best = self.crosses[key].recommend_experiment()
+            out[key] = {
+                "order": amap.model.order,
+                "share_valid": amap.share_valid(MAX_RMS),
+                "envelope": {
+                    name: {
+                        "min_amplitude": _num(row.min_amplitude),
+                        "max_amplitude": _num(row.max_amplitude),
+                        "max_rms": MAX_RMS,
+                    }
+                    for name, row in env.iterrows()
+                },
+                "recommended": best.to_dict(),
+                "paper_step_share_valid": best.paper_share_valid,
+                "pole_spread": {
+                    "line_phases": spread.phases.tolist(),
+                    "largest_distance": spread.distances.max(axis=1).tolist(),
+                    "phases_meeting_paper": int(spread.meets.sum()),
+                    "tolerance": POLE_TOLERANCE[key],
+                },
+                "reversals": {
+                    "rho": rel.rho,
+                    "pvalue": rel.pvalue,
+                    "within": {k: _num(v) for k, v in rel.within.items()},
+                    "median_rms_without": _num(rel.median_without),
+                    "median_rms_with": _num(rel.median_with),
+                    "holds": rel.holds,
+                },
+            }
+        return out
 
 
 def accuracy_study(
@@ -497,3 +536,96 @@ def accuracy_sections(
 
 def _fmt(value: float) -> str:
     return "-" if not np.isfinite(value) else f"{value:.3g}"
+
+
+def validity_page(
+    path: str | Path,
+    name: str,
+    *,
+    amap: AccuracyMap | None = None,
+    cross: CrossValidity | None = None,
+    records: pd.DataFrame | None = None,
+    max_rms: float = MAX_RMS,
+) -> Path:
+    """Write the page of ``feeddrive validity``: the map (or the records), envelope, ranking."""
+    from feeddrive.report.html import write_page
+    from feeddrive.validate.accuracy import INPUTS
+
+    sections: list[Section] = []
+    if amap is not None:
+        unit = INPUTS[amap.input].unit
+        heat = plot_accuracy_map(amap, max_rms=max_rms, unit=unit)
+        worst = plot_accuracy_map(
+            amap, over="worst", max_rms=max_rms, unit=unit, title="worst over line phase"
+        )
+        reversals = plot_rms_reversals({f"order-{amap.model.order} model": amap})
+        relation = reversal_relation(amap)
+        tables = [
+            envelope_table(
+                f"amplitudes where the model holds (RMS ratio <= {max_rms:g})", amap, unit
+            )
+        ]
+        if cross is not None:
+            tables.append(
+                cross_table(
+                    "identification experiments ranked by the share of the grid their model holds",
+                    cross,
+                    unit,
+                )
+            )
+        sections.append(
+            Section(
+                f"order-{amap.model.order} model, {amap.input} -> {amap.output}",
+                verdict=f"holds on {100 * amap.share_valid(max_rms):.1f} % of {len(amap.frame)} "
+                f"runs; " + _limits_text(amap, unit),
+                paragraphs=[_relation_text("RMS error against reversals", relation)],
+                tables=tables,
+                images=[
+                    image(heat, "RMS error / RMS signal, median over line phase"),
+                    image(worst, "RMS error / RMS signal, worst over line phase"),
+                    image(reversals, "RMS ratio against the slide's reversals"),
+                ],
+            )
+        )
+    if records is not None:
+        rows: list[list[str | float | int | None]] = [
+            [
+                str(r.record),
+                int(r.samples),
+                _num(r.fit),
+                _num(r.rms_ratio),
+                _num(r.peak_error),
+                int(r.lag),
+                int(r.turning_points),
+                int(r.sign_disagreements),
+                None if r.reversals is None else int(r.reversals),
+                _num(r.stuck_fraction),
+            ]
+            for r in records.itertuples()
+        ]
+        columns = [
+            "record",
+            "samples",
+            "fit [%]",
+            "RMS error / RMS signal",
+            "peak error",
+            "lag [samples]",
+            "turning points",
+            "sign disagreements",
+            "reversals",
+            "stuck fraction",
+        ]
+        held = float((records.rms_ratio <= max_rms).mean())
+        sections.append(
+            Section(
+                "the model on the recorded tests",
+                verdict=f"holds on {100 * held:.1f} % of {len(records)} records",
+                tables=[Table("one row per record", columns, rows)],
+            )
+        )
+    return write_page(
+        path,
+        f"feeddrive validity: {name}",
+        sections,
+        subtitle="where the model holds over input types and sizes",
+    )

@@ -41,6 +41,12 @@ from feeddrive.paper import (
     printed_table,
 )
 from feeddrive.plot import Plot, plot_residuals, plot_response
+from feeddrive.report.accuracy import (
+    AccuracyStudy,
+    accuracy_sections,
+    accuracy_study,
+    phase_verdict,
+)
 from feeddrive.report.html import Section, Table, write_page
 from feeddrive.report.sections import (
     image,
@@ -79,7 +85,8 @@ FIGURES: dict[str, dict[str, signals.Signal | None]] = {
     "table2": {"figure5": None},
 }
 
-#: largest RMS response error, relative to the RMS signal, that a validation passes with
+#: RMS response error, relative to the RMS signal, reported against (the pass criterion of
+#: the validations is the paper's, the phase: :func:`feeddrive.report.accuracy.phase_verdict`)
 RELATIVE_ERROR_LIMIT = 0.2
 #: perturbed drives of the controller's robustness check in the reproduction
 DESIGN_RUNS = 100
@@ -166,10 +173,13 @@ class Reproduction:
         The position controller designed from the first experiment's chosen model
         (V_rv to slide velocity), verified on the drive against the baseline, with
         the second's (F_L to slide position) predicting each loop's load deflection.
+    accuracy : AccuracyStudy or None
+        Where the chosen models hold (:mod:`feeddrive.report.accuracy`).
     """
 
     runs: tuple[ExperimentRun, ...]
     design: DesignResult | None = None
+    accuracy: AccuracyStudy | None = None
 
 
 def _run(exp: Experiment, drive: Any, figures: dict[str, signals.Signal | None]) -> ExperimentRun:
@@ -197,7 +207,8 @@ def reproduce(drive: Any = None, *, progress: Callable[[str], None] | None = Non
         The simulated drive; default ``FeedDrive.paper()``.
     progress : callable, optional
         Called with a short description before each experiment (once per
-        entry of :data:`feeddrive.paper.EXPERIMENTS`) and before the controller design.
+        entry of :data:`feeddrive.paper.EXPERIMENTS`), before the controller design
+        and before each experiment's accuracy map.
 
     Returns
     -------
@@ -216,7 +227,9 @@ def reproduce(drive: Any = None, *, progress: Callable[[str], None] | None = Non
     design = design_and_verify(
         runs[0].model, drive=drive, runs=DESIGN_RUNS, load_model=runs[1].model
     )
-    return Reproduction(tuple(runs), design)
+    models = {run.experiment.key: run.model for run in runs}
+    accuracy = accuracy_study(models, drive, progress=progress)
+    return Reproduction(tuple(runs), design, accuracy)
 
 
 def _title(run: ExperimentRun) -> str:
@@ -241,15 +254,7 @@ def _experiment_verdict(run: ExperimentRun) -> tuple[str, bool]:
 
 
 def _validation_verdict(run: ExperimentRun) -> tuple[str, bool]:
-    parts, ok = [], True
-    for figure, c in run.validations.items():
-        wrong = int(np.count_nonzero(~c.polarity_agrees))
-        parts.append(
-            f"{figure}: RMS error {100 * c.relative_error:.1f} % of the RMS signal, "
-            f"{wrong} sign disagreements at {c.turning_points.size} turning points"
-        )
-        ok = ok and c.polarity_ok and c.relative_error <= RELATIVE_ERROR_LIMIT
-    return "; ".join(parts), ok
+    return phase_verdict(run.validations)
 
 
 def _identification_section(
@@ -358,6 +363,11 @@ def reproduction_report(
         ]
         tables.update({f"design_{name}": table for name, table in design_tables.items()})
         plots.update({f"design_{name}": plot for name, plot in design_plots.items()})
+    if rep.accuracy is not None:
+        more, more_tables, more_plots = accuracy_sections(rep.accuracy)
+        sections += more
+        tables.update(more_tables)
+        plots.update(more_plots)
     return sections, tables, plots
 
 
@@ -473,6 +483,8 @@ def write_reproduction(
         }
     if rep.design is not None:
         summary["design"] = rep.design.to_dict()
+    if rep.accuracy is not None:
+        summary["accuracy"] = rep.accuracy.to_dict()
     paths["summary"] = out / "summary.json"
     paths["summary"].write_text(json.dumps(summary, indent=2, allow_nan=False))
     paths["report"] = write_page(

@@ -40,6 +40,7 @@ __all__ = [
     "check_amplitudes",
     "check_output",
     "check_signals",
+    "json_value",
     "line_phase_grid",
     "model_resonance_hz",
     "simulate_runs",
@@ -446,11 +447,12 @@ class AccuracyMap:
         """
         out = []
         for row in self.frame.to_dict("records"):
-            out.append({k: _json_value(v) for k, v in row.items() if k != "in_phase"})
+            out.append({k: json_value(v) for k, v in row.items() if k != "in_phase"})
         return out
 
 
-def _json_value(value: Any) -> Any:
+def json_value(value: Any) -> Any:
+    """A scalar of a map's frame as JSON: bool, int, float, None for a non-finite number."""
     if isinstance(value, bool | np.bool_):
         return bool(value)
     if isinstance(value, int | np.integer):
