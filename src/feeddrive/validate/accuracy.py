@@ -44,7 +44,7 @@ __all__ = [
     "line_phase_grid",
     "model_resonance_hz",
     "simulate_runs",
-    "test_signal",
+    "map_signal",
 ]
 
 #: the signal shapes of a map, in the paper's order of mention
@@ -128,7 +128,7 @@ def check_amplitudes(values: Iterable[float]) -> np.ndarray:
         raise ParameterError("amplitudes is empty, give at least one peak")
     bad = ~(np.isfinite(arr) & (arr > 0))
     if bad.any():
-        raise ParameterError(f"amplitude == {arr[bad][0]!r}, must be a finite number > 0")
+        raise ParameterError(f"amplitude == {float(arr[bad][0])!r}, must be a finite number > 0")
     return arr
 
 
@@ -163,7 +163,7 @@ def model_resonance_hz(model: Any) -> float:
     return float(grid[np.argmax(np.abs(model.freqresp(grid)))])
 
 
-def test_signal(
+def map_signal(
     name: str, amplitude: float, *, dt: float, samples: int, resonance_hz: float
 ) -> sig.Signal:
     """One test input of a map, from rest at t = 0 (see the module for the shapes).
@@ -256,7 +256,7 @@ def _run_chunk(
     loop = INPUTS[input].position_loop
     rows, us, ys = [], np.empty((len(cells), samples)), np.empty((len(cells), samples))
     for i, (name, amplitude, phase) in enumerate(cells):
-        s = test_signal(name, amplitude, dt=dt, samples=samples, resonance_hz=resonance_hz)
+        s = map_signal(name, amplitude, dt=dt, samples=samples, resonance_hz=resonance_hz)
         record = drive.simulate(
             **{input: s}, dt=dt, samples=samples, line_phase=phase, position_loop=loop
         )
