@@ -24,8 +24,8 @@ from feeddrive.validate import (
 from feeddrive.validate.accuracy import (
     SIGNALS,
     line_phase_grid,
-    model_resonance_hz,
     map_signal,
+    model_resonance_hz,
 )
 from feeddrive.validate.cells import drive_figures, reversals
 
@@ -213,7 +213,8 @@ def test_cross_shares_are_the_maps_of_each_model(cross1) -> None:
     model = cross1.models[("tri", float(np.logspace(-2, 1, 12)[7]))]
     amap = AccuracyMap.from_runs(model, cross1.runs, resonance_hz=cross1.resonance_hz)
     row = cross1.frame[
-        (cross1.frame.signal == "tri") & np.isclose(cross1.frame.amplitude, np.logspace(-2, 1, 12)[7])
+        (cross1.frame.signal == "tri")
+        & np.isclose(cross1.frame.amplitude, np.logspace(-2, 1, 12)[7])
     ].iloc[0]
     assert row.share_valid == pytest.approx(amap.share_valid(0.2))
     doc = cross1.to_dict()
@@ -231,8 +232,10 @@ def test_table2_cross_validity_runs_on_the_load_input() -> None:
 # ------------------------------------------------------------------ records
 def test_validate_records_equals_compare_and_checks_dt(model1) -> None:
     records = {}
-    for name, s in (("rect", map_signal("rect", 1.0, dt=0.004, samples=100, resonance_hz=1)),
-                    ("tri", map_signal("tri", 0.5, dt=0.004, samples=100, resonance_hz=1))):
+    for name, s in (
+        ("rect", map_signal("rect", 1.0, dt=0.004, samples=100, resonance_hz=1)),
+        ("tri", map_signal("tri", 0.5, dt=0.004, samples=100, resonance_hz=1)),
+    ):
         rec = DRIVE.simulate(vrv=s, dt=0.004, samples=100)
         records[name] = IOData.from_record(rec, input="vrv", output="v_p")
     frame = validate_records(model1, records)
