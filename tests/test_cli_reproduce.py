@@ -34,6 +34,8 @@ FIGURES = [
         for k in ("orders", "pole_zero", "bode", "residuals")
     ),
     *(f"design_{k}" for k in ("step", "ramp", "load")),
+    *(f"{t}_{k}" for t in ("table1", "table2") for k in ("accuracy", "pole_spread")),
+    "accuracy_reversals",
 ]
 
 
@@ -146,3 +148,40 @@ def test_pole_distance_matches_each_pole_once() -> None:
     ours = np.array([0.6, 0.4 + 0.9j, 0.4 - 0.9j])
     paper = np.array([0.4 - 0.91j, 0.65, 0.4 + 0.91j])
     assert pole_distance(ours, paper) == pytest.approx(0.05)
+
+
+# ----------------------------------------------------------- where the models hold (issue 13)
+def test_the_page_has_the_accuracy_section(run: tuple[Path, str]) -> None:
+    out, _ = run
+    text = (out / "report.html").read_text(encoding="utf-8")
+    assert "Model accuracy over input types and sizes: Table 1" in text
+    assert "RMS error against slide reversals" in text
+    summary = json.loads((out / "summary.json").read_text())
+    acc = summary["accuracy"]
+    for key in ("table1", "table2"):
+        assert set(acc[key]["envelope"]) == {"step", "rect", "tri", "prbs", "chirp", "sine"}
+        assert acc[key]["recommended"]["share_valid"] >= acc[key]["paper_step_share_valid"]
+        assert 0 <= acc[key]["pole_spread"]["phases_meeting_paper"] <= 12
+    step = acc["table1"]["envelope"]["step"]
+    assert step["min_amplitude"] <= 1.0 <= step["max_amplitude"]
+
+
+def test_figures_2_to_5_are_judged_by_phase(rep: Reproduction) -> None:
+    from feeddrive.report.accuracy import phase_verdict
+
+    for run in rep.runs:
+        text, ok = phase_verdict(run.validations)
+        expected = all(c.polarity_ok and c.lag == 0 for c in run.validations.values())
+        assert ok == expected and "RMS error" in text
+    # the identification steps themselves are in phase with the drive
+    assert phase_verdict({"figure2": rep.runs[0].validations["figure2"]})[1]
+    assert phase_verdict({"figure5": rep.runs[1].validations["figure5"]})[1]
+
+
+def test_the_line_phase_spreads_the_table1_poles(rep: Reproduction) -> None:
+    spreads = rep.accuracy.spreads
+    for key, spread in spreads.items():
+        assert spread.poles.shape == (12, spread.paper.size)
+        assert spread.meets[0], key  # the calibrated start phase meets the paper's poles
+    d1 = spreads["table1"].distances.max(axis=1)
+    assert d1.max() - d1.min() > 0.01  # the phase matters to Table 1: shown, not hidden
