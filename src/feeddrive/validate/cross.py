@@ -249,7 +249,7 @@ def cross_validity(
     orders = range(min(orders), max(orders) + 1)
     delay = spec.delay if delay is None else int(delay)
     phases = line_phase_grid(line_phases)
-    kw = {"input": input, "output": output, "dt": float(dt), "samples": int(samples)}
+    kw: dict[str, Any] = {"input": input, "output": output, "dt": float(dt), "samples": int(samples)}
     # the sine of the grid is at the resonance of the paper's step model
     step = simulate_runs(
         drive, [("step", spec.paper_step, IDENTIFICATION_PHASE)], resonance_hz=1.0, **kw
@@ -280,7 +280,8 @@ def cross_validity(
     index = {
         (r.signal, r.amplitude, r.line_phase): i for i, r in enumerate(grid.frame.itertuples())
     }
-    rows, models = [], {}
+    rows: list[dict[str, Any]] = []
+    models: dict[Any, Any] = {}
     for s, a in cands:
         i = index[(s, float(a), IDENTIFICATION_PHASE)]
         model, reason = _identify(grid.u[i], grid.y[i], dt, orders, delay, initial)
