@@ -245,7 +245,7 @@ def validity(
         )
         frame = amap.frame
     if out is not None:
-        from feeddrive.report.accuracy import validity_page
+        from feeddrive.report.validity import validity_page
 
         folder = output_folder(out)
         page = validity_page(

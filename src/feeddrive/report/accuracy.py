@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -40,10 +39,12 @@ __all__ = [
     "accuracy_study",
     "cross_table",
     "envelope_table",
+    "finite_or_none",
+    "limits_text",
+    "relation_text",
     "phase_verdict",
     "pole_spread",
     "reversal_relation",
-    "validity_page",
 ]
 
 #: largest distance of a paired pole from the paper's at which a phase meets the
@@ -54,7 +55,7 @@ MAX_RMS = 0.2
 HEADING = "Model accuracy over input types and sizes"
 
 
-def _num(value: Any) -> float | None:
+def finite_or_none(value: Any) -> float | None:
     """A finite float, or None (a dash on the page, null in the JSON)."""
     if value is None:
         return None
@@ -230,8 +231,8 @@ class AccuracyStudy:
                 "share_valid": amap.share_valid(MAX_RMS),
                 "envelope": {
                     name: {
-                        "min_amplitude": _num(row.min_amplitude),
-                        "max_amplitude": _num(row.max_amplitude),
+                        "min_amplitude": finite_or_none(row.min_amplitude),
+                        "max_amplitude": finite_or_none(row.max_amplitude),
                         "max_rms": MAX_RMS,
                     }
                     for name, row in env.iterrows()
@@ -247,9 +248,9 @@ class AccuracyStudy:
                 "reversals": {
                     "rho": rel.rho,
                     "pvalue": rel.pvalue,
-                    "within": {k: _num(v) for k, v in rel.within.items()},
-                    "median_rms_without": _num(rel.median_without),
-                    "median_rms_with": _num(rel.median_with),
+                    "within": {k: finite_or_none(v) for k, v in rel.within.items()},
+                    "median_rms_without": finite_or_none(rel.median_without),
+                    "median_rms_with": finite_or_none(rel.median_with),
                     "holds": rel.holds,
                 },
             }
@@ -318,11 +319,11 @@ def envelope_table(caption: str, amap: AccuracyMap, unit: str) -> Table:
         rows.append(
             [
                 name,
-                _num(med.at[name, "min_amplitude"]),
-                _num(med.at[name, "max_amplitude"]),
-                _num(med.at[name, "share"]),
-                _num(worst.at[name, "min_amplitude"]),
-                _num(worst.at[name, "max_amplitude"]),
+                finite_or_none(med.at[name, "min_amplitude"]),
+                finite_or_none(med.at[name, "max_amplitude"]),
+                finite_or_none(med.at[name, "share"]),
+                finite_or_none(worst.at[name, "min_amplitude"]),
+                finite_or_none(worst.at[name, "max_amplitude"]),
             ]
         )
     columns = [
@@ -341,7 +342,15 @@ def cross_table(caption: str, cross: CrossValidity, unit: str, top: int = 10) ->
     rows: list[list[str | float | int | None]] = []
     for r in cross.frame.head(top).itertuples():
         order = None if pd.isna(r.order) else int(r.order)
-        rows.append([r.signal, float(r.amplitude), order, float(r.share_valid), _num(r.median_rms)])
+        rows.append(
+            [
+                r.signal,
+                float(r.amplitude),
+                order,
+                float(r.share_valid),
+                finite_or_none(r.median_rms),
+            ]
+        )
     ref = cross.reference
     rows.append(
         [
@@ -349,7 +358,7 @@ def cross_table(caption: str, cross: CrossValidity, unit: str, top: int = 10) ->
             float(ref["amplitude"]),
             ref["order"],
             float(ref["share_valid"]),
-            _num(ref["median_rms"]),
+            finite_or_none(ref["median_rms"]),
         ]
     )
     columns = [
@@ -389,7 +398,7 @@ def _spread_table(caption: str, s: PoleSpread) -> Table:
     return Table(caption, columns, rows)
 
 
-def _relation_text(label: str, r: ReversalRelation) -> str:
+def relation_text(label: str, r: ReversalRelation) -> str:
     within = ", ".join(f"{k} {v:+.2f}" for k, v in r.within.items() if np.isfinite(v))
     if r.holds:
         verdict = "The explanation holds: more reversals, larger error, within a signal too."
@@ -409,7 +418,7 @@ def _relation_text(label: str, r: ReversalRelation) -> str:
     )
 
 
-def _limits_text(amap: AccuracyMap, unit: str) -> str:
+def limits_text(amap: AccuracyMap, unit: str) -> str:
     f = amap.frame
     parts = []
     for column, what in (
@@ -489,7 +498,7 @@ def accuracy_sections(
                     f"{1000 * amap.dt:g} ms: {', '.join(amap.signals)} (sine at the model's "
                     f"resonance, {amap.resonance_hz:.1f} Hz), {amap.frame.amplitude.nunique()} "
                     f"peaks, {amap.frame.line_phase.nunique()} line phases. "
-                    + _limits_text(amap, unit)
+                    + limits_text(amap, unit)
                     + ".",
                 ],
                 tables=list(own.values()),
@@ -510,7 +519,7 @@ def accuracy_sections(
     plots["accuracy_reversals"] = plot_rms_reversals(
         {f"Table {k[-1]}": m for k, m in study.maps.items()}
     )
-    relations = [_relation_text(f"Table {k[-1]}", r) for k, r in study.relations.items()]
+    relations = [relation_text(f"Table {k[-1]}", r) for k, r in study.relations.items()]
     sections.append(
         Section(
             f"{HEADING}: RMS error against slide reversals",
@@ -536,96 +545,3 @@ def accuracy_sections(
 
 def _fmt(value: float) -> str:
     return "-" if not np.isfinite(value) else f"{value:.3g}"
-
-
-def validity_page(
-    path: str | Path,
-    name: str,
-    *,
-    amap: AccuracyMap | None = None,
-    cross: CrossValidity | None = None,
-    records: pd.DataFrame | None = None,
-    max_rms: float = MAX_RMS,
-) -> Path:
-    """Write the page of ``feeddrive validity``: the map (or the records), envelope, ranking."""
-    from feeddrive.report.html import write_page
-    from feeddrive.validate.accuracy import INPUTS
-
-    sections: list[Section] = []
-    if amap is not None:
-        unit = INPUTS[amap.input].unit
-        heat = plot_accuracy_map(amap, max_rms=max_rms, unit=unit)
-        worst = plot_accuracy_map(
-            amap, over="worst", max_rms=max_rms, unit=unit, title="worst over line phase"
-        )
-        reversals = plot_rms_reversals({f"order-{amap.model.order} model": amap})
-        relation = reversal_relation(amap)
-        tables = [
-            envelope_table(
-                f"amplitudes where the model holds (RMS ratio <= {max_rms:g})", amap, unit
-            )
-        ]
-        if cross is not None:
-            tables.append(
-                cross_table(
-                    "identification experiments ranked by the share of the grid their model holds",
-                    cross,
-                    unit,
-                )
-            )
-        sections.append(
-            Section(
-                f"order-{amap.model.order} model, {amap.input} -> {amap.output}",
-                verdict=f"holds on {100 * amap.share_valid(max_rms):.1f} % of {len(amap.frame)} "
-                f"runs; " + _limits_text(amap, unit),
-                paragraphs=[_relation_text("RMS error against reversals", relation)],
-                tables=tables,
-                images=[
-                    image(heat, "RMS error / RMS signal, median over line phase"),
-                    image(worst, "RMS error / RMS signal, worst over line phase"),
-                    image(reversals, "RMS ratio against the slide's reversals"),
-                ],
-            )
-        )
-    if records is not None:
-        rows: list[list[str | float | int | None]] = [
-            [
-                str(r.record),
-                int(r.samples),
-                _num(r.fit),
-                _num(r.rms_ratio),
-                _num(r.peak_error),
-                int(r.lag),
-                int(r.turning_points),
-                int(r.sign_disagreements),
-                None if r.reversals is None else int(r.reversals),
-                _num(r.stuck_fraction),
-            ]
-            for r in records.itertuples()
-        ]
-        columns = [
-            "record",
-            "samples",
-            "fit [%]",
-            "RMS error / RMS signal",
-            "peak error",
-            "lag [samples]",
-            "turning points",
-            "sign disagreements",
-            "reversals",
-            "stuck fraction",
-        ]
-        held = float((records.rms_ratio <= max_rms).mean())
-        sections.append(
-            Section(
-                "the model on the recorded tests",
-                verdict=f"holds on {100 * held:.1f} % of {len(records)} records",
-                tables=[Table("one row per record", columns, rows)],
-            )
-        )
-    return write_page(
-        path,
-        f"feeddrive validity: {name}",
-        sections,
-        subtitle="where the model holds over input types and sizes",
-    )
