@@ -249,7 +249,12 @@ def cross_validity(
     orders = range(min(orders), max(orders) + 1)
     delay = spec.delay if delay is None else int(delay)
     phases = line_phase_grid(line_phases)
-    kw: dict[str, Any] = {"input": input, "output": output, "dt": float(dt), "samples": int(samples)}
+    kw: dict[str, Any] = {
+        "input": input,
+        "output": output,
+        "dt": float(dt),
+        "samples": int(samples),
+    }
     # the sine of the grid is at the resonance of the paper's step model
     step = simulate_runs(
         drive, [("step", spec.paper_step, IDENTIFICATION_PHASE)], resonance_hz=1.0, **kw
