@@ -14,8 +14,8 @@ from .drive import chosen_drive, drive_option
 from .paper import comparison_table
 from .report import output_folder
 
-#: progress steps after the experiments: the controller design, then the two of
-#: write_reproduction (page, files)
+#: progress steps besides one per experiment and one accuracy map per experiment:
+#: the controller design, then the two of write_reproduction (page, files)
 EXTRA_STEPS = 3
 
 
@@ -44,7 +44,7 @@ def reproduce_command(
     from feeddrive.paper import EXPERIMENTS
     from feeddrive.report.reproduction import figure_label, reproduce, write_reproduction
 
-    steps = len(EXPERIMENTS) + EXTRA_STEPS
+    steps = 2 * len(EXPERIMENTS) + EXTRA_STEPS
     start = time.perf_counter()
     drive = chosen_drive(drive_file)
     out = output_folder(out)
