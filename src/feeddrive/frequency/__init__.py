@@ -1,0 +1,40 @@
+"""Frequency-domain identification: measured responses, excitation design, model fits.
+
+- :func:`frf`: nonparametric frequency response (Welch H1/H2 with coherence,
+  periodic excitation with noise and nonlinear variance, Blackman-Tukey)
+  returning an :class:`FRF` (``plot()``, CSV, JSON);
+- :func:`resonances`, :func:`antiresonances`, :func:`inertia_ratio`: modes
+  read from a measured response, and what they imply for a two-mass axis;
+- :func:`multisine`, :func:`prbs`, :func:`chirp`: excitation signals a drive can play;
+- :func:`fit_discrete`, :func:`fit_two_mass`: parametric models fitted to a
+  measured response by weighted nonlinear least squares.
+"""
+
+from __future__ import annotations
+
+from .estimate import METHODS, frf
+from .excitation import Excitation, chirp, crest_factor, multisine, prbs
+from .fit import DiscreteFit, TwoMassFit, fit_discrete, fit_two_mass
+from .modes import Mode, antiresonances, inertia_ratio, resonances
+from .periodic import excited_lines
+from .result import FRF
+
+__all__ = [
+    "FRF",
+    "METHODS",
+    "frf",
+    "excited_lines",
+    "Mode",
+    "resonances",
+    "antiresonances",
+    "inertia_ratio",
+    "Excitation",
+    "multisine",
+    "prbs",
+    "chirp",
+    "crest_factor",
+    "DiscreteFit",
+    "TwoMassFit",
+    "fit_discrete",
+    "fit_two_mass",
+]
