@@ -27,7 +27,7 @@ def frf(
     *,
     segment: int | None = None,
     overlap: int | None = None,
-    window: str | tuple[str, float] = "hann",
+    window: str | tuple[str, float] | np.ndarray = "hann",
     periods: int | None = None,
     period: int | None = None,
     transient: int = 0,
@@ -54,8 +54,8 @@ def frf(
         (same as ``lag_window``).
     overlap : int, optional
         Welch overlap [samples] (default half a segment).
-    window : str or tuple
-        Welch window (``scipy.signal.get_window``), default Hann.
+    window : str, tuple or ndarray
+        Welch window (``scipy.signal.get_window``, default Hann), or its samples.
     periods, period : int, optional
         ``"periodic"``: number of periods per record, or samples per period.
     transient : int

@@ -80,7 +80,7 @@ def welch_spectra(
     *,
     segment: int,
     overlap: int,
-    window: str | tuple[str, float] = "hann",
+    window: str | tuple[str, float] | NDArray[np.float64] = "hann",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.complex128], int, NDArray]:
     """Sums of |U|^2, |Y|^2 and conj(U) Y over all segments, the count and the window."""
     n = u.size
@@ -92,7 +92,11 @@ def welch_spectra(
         raise ParameterError(f"overlap == {overlap}, must be in [0, segment) = [0, {segment})")
     step = segment - overlap
     n_seg = (n - segment) // step + 1
-    win = sps.get_window(window, segment)
+    win = np.asarray(window, float) if isinstance(window, np.ndarray) else sps.get_window(
+        window, segment
+    )
+    if win.shape != (segment,):
+        raise ParameterError(f"window has shape {win.shape}, must be ({segment},) samples")
     n_f = segment // 2 + 1
     s_uu = np.zeros(n_f)
     s_yy = np.zeros(n_f)
@@ -117,7 +121,7 @@ def welch_frf(
     estimator: str = "h1",
     segment: int | None = None,
     overlap: int | None = None,
-    window: str | tuple[str, float] = "hann",
+    window: str | tuple[str, float] | NDArray[np.float64] = "hann",
     power_floor: float = POWER_FLOOR,
 ) -> dict:
     """H1 or H2 estimate, coherence and standard deviation on the Welch grid.
@@ -135,8 +139,9 @@ def welch_frf(
         spacing is ``1 / (segment dt)`` [Hz].
     overlap : int, optional
         Overlap of consecutive segments [samples] (default ``segment // 2``).
-    window : str or tuple
-        A window of ``scipy.signal.get_window`` (default Hann).
+    window : str, tuple or ndarray
+        A window of ``scipy.signal.get_window`` (default Hann, periodic), or the
+        window's samples (length ``segment``).
     power_floor : float
         Lines with input power below this fraction of the largest are flagged
         (NaN response and coherence).
