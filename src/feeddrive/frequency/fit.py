@@ -76,8 +76,8 @@ class DiscreteFit:
     b_std, a_std : ndarray
         Standard deviations of the coefficients (NaN for fixed ones).
     rms_weighted : float
-        RMS of the weighted residuals (about 1 when the model explains the
-        response within its standard deviation).
+        RMS over the lines of ``|G_model - G| / sigma`` (about 1 when the model
+        explains the response within its standard deviation).
     """
 
     b: NDArray[np.float64]
@@ -160,7 +160,7 @@ def fit_discrete(
     b_std = np.full(nk + nb, np.nan)
     b_std[nk:] = std[na:]
     a_std = np.concatenate([[np.nan], std[:na]])
-    rms = float(np.sqrt(2.0 * res.cost / (2 * f.size)))
+    rms = float(np.sqrt(2.0 * res.cost / f.size))
     return DiscreteFit(b, a, float(result.dt), b_std, a_std, rms)
 
 
@@ -375,5 +375,5 @@ def fit_two_mass(
     sd = _param_std(res, 2 * f.size)
     std = {n: params[n] * float(sd[i]) for i, n in enumerate(positive)}
     std["delay"] = float(sd[6]) if fit_delay else 0.0
-    rms = float(np.sqrt(2.0 * res.cost / (2 * f.size)))
+    rms = float(np.sqrt(2.0 * res.cost / f.size))
     return TwoMassFit(params, std, output, rms)

@@ -3,8 +3,9 @@
 A resonance is a peak of |G| that stands out by ``prominence_db`` from its
 surroundings (``scipy.signal.find_peaks`` on the excited lines); an
 antiresonance is such a notch. Its frequency and damping come from a local fit
-of one second-order pole pair (``G (s^2 + a1 s + a0) = b0 + b1 s`` over the
-lines around the peak, solved by least squares), which a rigid-body slope or
+of one second-order pole pair over a local background
+(``G (s^2 + a1 s + a0) = b0 + b1 s + b2 s^2`` over the lines around the peak,
+solved by least squares), which a rigid-body slope or
 a neighbouring mode biases far less than the half-power rule; ``method=
 "half-power"`` gives the classical ``zeta = (f2 - f1) / (2 f_r)``. An
 antiresonance is fitted as a resonance of ``1/G``.
@@ -74,12 +75,13 @@ class Mode:
 def _local_fit(f: NDArray, g: NDArray, centre: float) -> tuple[float, float]:
     """Natural frequency [Hz] and damping of one pole pair fitted to ``g`` over ``f``."""
     s = 2j * np.pi * f / (2 * np.pi * centre)  # normalised Laplace variable
-    cols = np.column_stack([g * s, g, -np.ones_like(g), -s])
+    # G (s^2 + a1 s + a0) = b0 + b1 s + b2 s^2: the pole pair over a local background
+    cols = np.column_stack([g * s, g, -np.ones_like(g), -s, -s * s])
     lhs = np.vstack([cols.real, cols.imag])
     rhs = np.concatenate([(-g * s * s).real, (-g * s * s).imag])
     scale = np.abs(g) ** -1
     w = np.concatenate([scale, scale])
-    (a1, a0, _, _), *_ = np.linalg.lstsq(lhs * w[:, None], rhs * w, rcond=None)
+    (a1, a0, *_), *_ = np.linalg.lstsq(lhs * w[:, None], rhs * w, rcond=None)
     if not (a0 > 0 and a1 > 0):
         return np.nan, np.nan
     wn = np.sqrt(a0)
