@@ -15,10 +15,12 @@ from . import (
     axis,  # noqa: E402,F401
     design,  # noqa: E402,F401
     fleet,  # noqa: E402,F401
+    frf,  # noqa: E402,F401
     identify,  # noqa: E402,F401
     paper,  # noqa: E402,F401
     report,  # noqa: E402,F401
     reproduce,  # noqa: E402,F401
+    signal,  # noqa: E402,F401
     simulate,  # noqa: E402,F401
 )
 from ._app import app

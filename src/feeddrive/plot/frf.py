@@ -74,8 +74,10 @@ def plot_frf(result: Any, *, model: Any = None, title: str | None = None) -> Plo
             marks[f"{kind} {i}"] = m.frequency_hz
             ax_mag.axvline(m.frequency_hz, ls=":" if kind == "resonance" else "--", lw=0.7,
                            color="k")
-    unit = f" [{result.output_unit}/{result.input_unit}]" if result.input_unit else ""
-    ax_mag.set_ylabel(f"|G| [dB]{unit}")
+    unit = ""
+    if result.input_unit or result.output_unit:
+        unit = f" of {result.output_unit or '1'}/{result.input_unit or '1'}"
+    ax_mag.set_ylabel(f"|G| [dB{unit}]")
     ax_ph.set_ylabel("phase [deg]")
     ax_mag.legend(fontsize=7, loc="best")
     if result.coherence is not None:

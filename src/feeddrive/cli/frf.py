@@ -1,0 +1,170 @@
+"""``feeddrive frf``: the measured frequency response of a record, its modes and a fit."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from feeddrive import io as fio
+from feeddrive.data import IOData
+from feeddrive.exceptions import DataError
+
+from ._app import app
+from .report import is_stdout, write_json
+
+
+class Method(StrEnum):
+    h1 = "h1"
+    h2 = "h2"
+    periodic = "periodic"
+    spa = "spa"
+
+
+class Fit(StrEnum):
+    none = "none"
+    two_mass = "two-mass"
+
+
+class Measured(StrEnum):
+    motor_angle = "motor-angle"
+    motor_velocity = "motor-velocity"
+    load_angle = "load-angle"
+    load_velocity = "load-velocity"
+
+
+def modes_table(result: Any) -> Table:
+    """Resonances and antiresonances as a rich table."""
+    table = Table(title=escape(f"{result!r}"))
+    for name in ("kind", "frequency [Hz]", "damping", "|G| [dB]"):
+        table.add_column(name, justify="right")
+    for mode in [*result.resonances(), *result.antiresonances()]:
+        table.add_row(mode.kind, f"{mode.frequency_hz:.3f}", f"{mode.damping:.4f}",
+                      f"{mode.magnitude_db:.1f}")
+    return table
+
+
+def fit_doc(fit: Any) -> dict[str, Any]:
+    """The two-mass fit as JSON."""
+    return {
+        "model": "two-mass",
+        "output": fit.output,
+        "params": fit.params,
+        "std": fit.std,
+        "resonance_hz": fit.resonance_hz,
+        "resonance_damping": fit.resonance_damping,
+        "antiresonance_hz": fit.antiresonance_hz,
+        "antiresonance_damping": fit.antiresonance_damping,
+        "inertia_ratio": fit.inertia_ratio,
+        "rms_weighted": fit.rms_weighted,
+    }
+
+
+@app.command("frf")
+def frf_command(
+    file: Annotated[Path, typer.Argument(help="Record: CSV, Parquet, MAT, HDF5, .dat.")],
+    input: Annotated[str, typer.Option("--input", help="Input column.")],
+    output: Annotated[str, typer.Option("--output", help="Output column.")],
+    method: Annotated[
+        Method,
+        typer.Option(
+            "--method",
+            help="h1 or h2 (Welch averaging, any input), periodic (a periodic input, "
+            "mean over periods), spa (Blackman-Tukey, short records).",
+        ),
+    ] = Method.h1,
+    segment: Annotated[
+        int | None,
+        typer.Option("--segment", help="Welch segment, or spa lag window, in samples."),
+    ] = None,
+    overlap: Annotated[
+        int | None, typer.Option("--overlap", help="Welch overlap in samples (default half).")
+    ] = None,
+    periods: Annotated[
+        int | None, typer.Option("--periods", help="periodic: number of periods in the record.")
+    ] = None,
+    transient: Annotated[
+        int, typer.Option("--transient", help="periodic: leading periods to drop.")
+    ] = 0,
+    reference: Annotated[
+        str | None,
+        typer.Option(
+            "--reference",
+            help="periodic: column of the designed command; its spectrum sets the excited "
+            "lines (a measured input in closed loop has power elsewhere too).",
+        ),
+    ] = None,
+    dt: Annotated[
+        float | None, typer.Option("--dt", help="Sampling interval in s (default: the time column).")
+    ] = None,
+    fit: Annotated[
+        Fit, typer.Option("--fit", help="Also fit a continuous two-mass model (JSON 'fit').")
+    ] = Fit.none,
+    measured: Annotated[
+        Measured, typer.Option("--measured", help="What the output measures, for --fit.")
+    ] = Measured.motor_angle,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Write the response as JSON here ('-': stdout).")
+    ] = None,
+    csv_out: Annotated[
+        Path | None, typer.Option("--csv", help="Write the response as CSV here.")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Bode plot with coherence (PNG, SVG, PDF).")
+    ] = None,
+) -> None:
+    """Estimate the frequency response output/input with its coherence; pick its modes."""
+    from feeddrive.frequency import excited_lines, fit_two_mass, frf
+
+    if method is not Method.periodic and (periods is not None or reference is not None):
+        raise typer.BadParameter("--periods and --reference need --method periodic")
+    inputs = [input] if reference is None else [input, reference]
+    data = fio.read(file, input=inputs, output=output, dt=dt)
+    if isinstance(data, list):
+        raise DataError(f"{file}: holds {len(data)} experiments; give a file with one")
+    lines = None
+    if reference is not None:
+        u = np.asarray(data.u)
+        ref, data = u[:, 1], IOData(
+            u[:, 0], data.y, dt=data.dt, input_name=input, output_name=output,
+            input_unit=data.input_unit.split(",")[0], output_unit=data.output_unit,
+        )
+        if periods is None:
+            raise typer.BadParameter("--reference needs --periods")
+        if len(ref) % periods:
+            raise DataError(f"periods == {periods} does not divide the record of {len(ref)} samples")
+        lines = excited_lines(ref, len(ref) // periods, transient=transient)
+    err = Console(stderr=True)
+    err.print(f"frf: {len(data)} samples, dt = {data.dt:g} s, method {method.value}")
+    result = frf(
+        data, method.value, segment=segment, overlap=overlap, periods=periods,
+        transient=transient, lines=lines,
+    )
+    doc = result.to_dict()
+    model = None
+    if fit is Fit.two_mass:
+        model = fit_two_mass(result, output=measured.value)
+        doc["fit"] = fit_doc(model)
+    if csv_out is not None:
+        result.to_csv(csv_out)
+        typer.echo(f"wrote {csv_out}", err=True)
+    if plot is not None:
+        result.plot(model=model).save(plot)
+        typer.echo(f"wrote {plot}", err=True)
+    if is_stdout(json_out):
+        write_json(doc, json_out)
+        return
+    Console().print(modes_table(result))
+    if model is not None:
+        Console().print(
+            f"two-mass fit: resonance {model.resonance_hz:.2f} Hz (zeta {model.resonance_damping:.4f}), "
+            f"antiresonance {model.antiresonance_hz:.2f} Hz, J_load/J_motor {model.inertia_ratio:.3f}"
+        )
+    if json_out is not None:
+        write_json(doc, json_out)
