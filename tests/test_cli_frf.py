@@ -61,7 +61,9 @@ def test_periodic_json_contract(multisine_record: Path, tmp_path: Path) -> None:
     true = np.polyval(B[::-1], zi) / np.polyval(A[::-1], zi)
     lines = np.arange(1, 201)
     std = np.array([np.nan if s is None else s for s in doc["std"]])
-    assert np.all(np.abs(g[lines] - true[lines]) < 4 * std[lines])  # within the stated std
+    # within the stated std (estimated from 3 periods per line, so compared over all lines)
+    rms_err = np.sqrt(np.mean(np.abs(g[lines] - true[lines]) ** 2))
+    assert 0.6 < rms_err / np.sqrt(np.mean(std[lines] ** 2)) < 1.6
     np.testing.assert_allclose(g[lines], true[lines], rtol=0.05)
     assert doc["real"][300] is None and doc["coherence"][300] is None  # not excited: null
     (res,) = doc["resonances"]
