@@ -36,17 +36,23 @@ def errors(result: FRF, mask: np.ndarray) -> tuple[float, float]:
 
 
 # ------------------------------------------------------------------ Welch
-@pytest.mark.parametrize("segment,overlap", [(1024, None), (500, 0), (256, 200)])
-def test_h1_equals_scipy_csd_welch_coherence(segment, overlap, monkeypatch):
+@pytest.mark.parametrize("segment,overlap,window", [
+    (1024, None, "hann"), (500, 0, "hamming"), (256, 200, ("tukey", 0.3)), (300, 100, "boxcar")
+])
+def test_h1_equals_scipy_csd_welch_coherence(segment, overlap, window, monkeypatch):
     monkeypatch.setattr(welch_module, "BLOCK_SAMPLES", 3000)  # many blocks
     data = noisy_record(20_000, out_noise=0.1)
-    r = frf(data, "h1", segment=segment, overlap=overlap)
-    kw = {"fs": 1 / DT, "nperseg": segment, "noverlap": overlap}
+    data = IOData(data.u + 3.0, data.y - 2.0, dt=DT)  # offsets: removed per segment
+    r = frf(data, "h1", segment=segment, overlap=overlap, window=window)
+    kw = {"fs": 1 / DT, "nperseg": segment, "noverlap": overlap, "window": window}
     _, puy = sps.csd(data.u, data.y, **kw)
     _, puu = sps.welch(data.u, **kw)
     _, coh = sps.coherence(data.u, data.y, **kw)
-    np.testing.assert_allclose(r.response, puy / puu, rtol=1e-10)
-    np.testing.assert_allclose(r.coherence, coh, rtol=1e-10, atol=1e-12)
+    k = slice(1, None) if window == "boxcar" else slice(None)
+    np.testing.assert_allclose(r.response[k], (puy / puu)[k], rtol=1e-10)
+    np.testing.assert_allclose(r.coherence[k], coh[k], rtol=1e-10, atol=1e-12)
+    if window == "boxcar":  # the mean removed, a flat window leaves no power at DC: flagged
+        assert np.isnan(r.response[0]) and np.isnan(r.coherence[0])
     assert len(r) == segment // 2 + 1
 
 

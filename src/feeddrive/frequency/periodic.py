@@ -32,7 +32,7 @@ from scipy import fft as sfft
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
 
-from .welch import POWER_FLOOR
+from .welch import BLOCK_SAMPLES, POWER_FLOOR
 
 __all__ = ["periodic_frf", "period_length", "excited_lines", "SNR_MIN"]
 
@@ -116,6 +116,46 @@ def _period_spectra(
     return sfft.rfft(frames, axis=1)
 
 
+def _blocks(n_periods: int, period: int) -> list[slice]:
+    """Slices of periods that hold about BLOCK_SAMPLES samples each."""
+    per_block = max(1, BLOCK_SAMPLES // period)
+    return [slice(i, min(i + per_block, n_periods)) for i in range(0, n_periods, per_block)]
+
+
+def _moments(
+    u: NDArray[np.float64], y: NDArray[np.float64], period: int, transient: int
+) -> dict[str, NDArray]:
+    """Mean spectra over the periods, sums of squared deviations, and the raw cross sums.
+
+    Two passes over blocks of periods (the means, then the deviations from them), so
+    that memory stays bounded and the variances need no difference of large sums.
+    """
+    frames_u = u.reshape(-1, period)[transient:]
+    frames_y = y.reshape(-1, period)[transient:]
+    n_p = frames_u.shape[0]
+    n_f = period // 2 + 1
+    out = {k: np.zeros(n_f, complex) for k in ("um", "ym", "d_yu", "c_yu")}
+    out.update({k: np.zeros(n_f) for k in ("d_uu", "d_yy", "c_uu", "c_yy")})
+    blocks = _blocks(n_p, period)
+    for blk in blocks:
+        uk, yk = sfft.rfft(frames_u[blk], axis=1), sfft.rfft(frames_y[blk], axis=1)
+        out["um"] += uk.sum(axis=0)
+        out["ym"] += yk.sum(axis=0)
+        out["c_yu"] += np.einsum("pk,pk->k", yk, uk.conj())
+        out["c_uu"] += np.einsum("pk,pk->k", uk, uk.conj()).real
+        out["c_yy"] += np.einsum("pk,pk->k", yk, yk.conj()).real
+    out["um"] /= n_p
+    out["ym"] /= n_p
+    if n_p >= 2:
+        for blk in blocks:
+            du = sfft.rfft(frames_u[blk], axis=1) - out["um"]
+            dy = sfft.rfft(frames_y[blk], axis=1) - out["ym"]
+            out["d_uu"] += np.einsum("pk,pk->k", du, du.conj()).real
+            out["d_yy"] += np.einsum("pk,pk->k", dy, dy.conj()).real
+            out["d_yu"] += np.einsum("pk,pk->k", dy, du.conj())
+    return out
+
+
 def periodic_frf(
     data: IOData | Sequence[IOData],
     *,
@@ -168,25 +208,23 @@ def periodic_frf(
             f"transient == {transient}, must leave at least one of {n // n_per} periods"
         )
     n_f = n_per // 2 + 1
-    g_m, var_m, coh_num, coh_uu, coh_yy = [], [], np.zeros(n_f, complex), np.zeros(n_f), np.zeros(n_f)
+    g_m: list[NDArray] = []
+    var_m: list[NDArray] = []
+    coh_num, coh_uu, coh_yy = np.zeros(n_f, complex), np.zeros(n_f), np.zeros(n_f)
     u_power = np.zeros(n_f)
     u_noise = np.zeros(n_f)
     for rec in records:
-        uk = _period_spectra(rec.u, n_per, transient)
-        yk = _period_spectra(rec.y, n_per, transient)
-        um, ym = uk.mean(axis=0), yk.mean(axis=0)
+        mom = _moments(rec.u, rec.y, n_per, transient)
+        um, ym = mom["um"], mom["ym"]
         with np.errstate(divide="ignore", invalid="ignore"):
             g = ym / um
         g_m.append(g)
         u_power += np.abs(um) ** 2
-        coh_num += np.einsum("pk,pk->k", yk, uk.conj())
-        coh_uu += np.einsum("pk,pk->k", uk, uk.conj()).real
-        coh_yy += np.einsum("pk,pk->k", yk, yk.conj()).real
+        coh_num += mom["c_yu"]
+        coh_uu += mom["c_uu"]
+        coh_yy += mom["c_yy"]
         if n_periods >= 2:
-            du, dy = uk - um, yk - ym
-            s_uu = np.einsum("pk,pk->k", du, du.conj()).real / (n_periods - 1)
-            s_yy = np.einsum("pk,pk->k", dy, dy.conj()).real / (n_periods - 1)
-            s_yu = np.einsum("pk,pk->k", dy, du.conj()) / (n_periods - 1)
+            s_uu, s_yy, s_yu = (mom[k] / (n_periods - 1) for k in ("d_uu", "d_yy", "d_yu"))
             u_noise += s_uu / n_periods
             with np.errstate(divide="ignore", invalid="ignore"):
                 rel = (

@@ -62,9 +62,20 @@ def _check_signals(u: NDArray[np.float64], y: NDArray[np.float64]) -> None:
         raise DataError(f"u has {u.size} samples and y has {y.size}: lengths must match")
 
 
-def _segment_spectra(block: NDArray[np.float64], win: NDArray[np.float64]) -> NDArray:
-    """rfft of each segment (a row), its mean removed and windowed."""
-    return sfft.rfft((block - block.mean(axis=1, keepdims=True)) * win, axis=1)
+def _segment_spectra(
+    block: NDArray[np.float64], win: NDArray[np.float64], win_spec: NDArray[np.complex128],
+    win_lines: NDArray[np.int_],
+) -> NDArray[np.complex128]:
+    """rfft of each segment (a row), its mean removed, windowed.
+
+    ``rfft(w (x - m)) = rfft(w x) - m rfft(w)``, and the window's own spectrum
+    ``win_spec`` is nonzero only at a few lines ``win_lines`` (two for a periodic
+    Hann window), so the mean is removed there, not sample by sample.
+    """
+    spec = sfft.rfft(block * win, axis=1, overwrite_x=True)
+    mean = block.mean(axis=1)
+    spec[:, win_lines] -= mean[:, None] * win_spec[win_lines]
+    return spec
 
 
 def _power(spec: NDArray[np.complex128]) -> NDArray[np.float64]:
@@ -98,6 +109,8 @@ def welch_spectra(
     if win.shape != (segment,):
         raise ParameterError(f"window has shape {win.shape}, must be ({segment},) samples")
     n_f = segment // 2 + 1
+    win_spec = sfft.rfft(win)
+    win_lines = np.flatnonzero(np.abs(win_spec) > 1e-13 * np.abs(win_spec).max())
     s_uu = np.zeros(n_f)
     s_yy = np.zeros(n_f)
     s_uy = np.zeros(n_f, dtype=complex)
@@ -106,7 +119,9 @@ def welch_spectra(
     yv = np.lib.stride_tricks.sliding_window_view(y, segment)[::step]
     for first in range(0, n_seg, per_block):
         last = min(first + per_block, n_seg)
-        uspec, yspec = (_segment_spectra(view[first:last], win) for view in (uv, yv))
+        uspec, yspec = (
+            _segment_spectra(view[first:last], win, win_spec, win_lines) for view in (uv, yv)
+        )
         s_uu += _power(uspec)
         s_yy += _power(yspec)
         s_uy += np.einsum("ij,ij->j", uspec.conj(), yspec)
