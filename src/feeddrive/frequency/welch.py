@@ -171,6 +171,8 @@ def welch_frf(
         raise ParameterError(f"estimator == {estimator!r}, must be 'h1' or 'h2'")
     seg = default_segment(u.size) if segment is None else int(segment)
     ovl = seg // 2 if overlap is None else int(overlap)
+    if np.ptp(u) == 0:
+        raise DataError("the input is constant: it has no power at any frequency")
     s_uu, s_yy, s_uy, n_seg, win = welch_spectra(u, y, segment=seg, overlap=ovl, window=window)
     if not np.any(s_uu > 0):
         raise DataError("the input is constant: it has no power at any frequency")
