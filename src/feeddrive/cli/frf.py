@@ -97,7 +97,8 @@ def frf_command(
         typer.Option(
             "--reference",
             help="periodic: column of the designed command; its spectrum sets the excited "
-            "lines (a measured input in closed loop has power elsewhere too).",
+            "lines (a measured input in closed loop has power elsewhere too), and the "
+            "others show the nonlinear distortions (JSON 'distortion_db').",
         ),
     ] = None,
     dt: Annotated[
@@ -120,7 +121,7 @@ def frf_command(
     ] = None,
 ) -> None:
     """Estimate the frequency response output/input with its coherence; pick its modes."""
-    from feeddrive.frequency import excited_lines, fit_two_mass, frf
+    from feeddrive.frequency import excited_lines, fit_two_mass, frf, nonlinear_distortion
 
     if method is not Method.periodic and (periods is not None or reference is not None):
         raise typer.BadParameter("--periods and --reference need --method periodic")
@@ -147,6 +148,15 @@ def frf_command(
         transient=transient, lines=lines,
     )
     doc = result.to_dict()
+    if lines is not None and periods is not None:
+        try:  # an odd or random-odd grid leaves lines where distortions show
+            dist = nonlinear_distortion(data, lines, periods=periods, transient=transient)
+        except DataError as exc:
+            err.print(f"frf: no distortion levels: {exc}")
+        else:
+            doc["distortion_db"] = dist.summary_db()
+            err.print("frf: distortion levels [dB] " + ", ".join(
+                f"{k} {v:.1f}" for k, v in doc["distortion_db"].items()))
     model = None
     if fit is Fit.two_mass:
         model = fit_two_mass(result, output=measured.value)

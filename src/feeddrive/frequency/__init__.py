@@ -3,6 +3,8 @@
 - :func:`frf`: nonparametric frequency response (Welch H1/H2 with coherence,
   periodic excitation with noise and nonlinear variance, Blackman-Tukey)
   returning an :class:`FRF` (``plot()``, CSV, JSON);
+- :func:`nonlinear_distortion`: nonlinear distortion levels of one periodic
+  experiment at the lines it leaves out;
 - :func:`resonances`, :func:`antiresonances`, :func:`inertia_ratio`: modes
   read from a measured response, and what they imply for a two-mass axis;
 - :func:`multisine`, :func:`prbs`, :func:`chirp`: excitation signals a drive can play;
@@ -12,6 +14,7 @@
 
 from __future__ import annotations
 
+from .distortion import Distortion, nonlinear_distortion
 from .estimate import METHODS, frf
 from .excitation import Excitation, chirp, crest_factor, multisine, prbs
 from .fit import DiscreteFit, TwoMassFit, fit_discrete, fit_two_mass
@@ -24,6 +27,8 @@ __all__ = [
     "METHODS",
     "frf",
     "excited_lines",
+    "Distortion",
+    "nonlinear_distortion",
     "Mode",
     "resonances",
     "antiresonances",
