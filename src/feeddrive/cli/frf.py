@@ -39,12 +39,12 @@ class Measured(StrEnum):
     load_velocity = "load-velocity"
 
 
-def modes_table(result: Any) -> Table:
-    """Resonances and antiresonances as a rich table."""
+def modes_table(result: Any, band: tuple[float, float] | None) -> Table:
+    """Resonances and antiresonances (in ``band`` [Hz]) as a rich table."""
     table = Table(title=escape(f"{result!r}"))
     for name in ("kind", "frequency [Hz]", "damping", "|G| [dB]"):
         table.add_column(name, justify="right")
-    for mode in [*result.resonances(), *result.antiresonances()]:
+    for mode in [*result.resonances(band=band), *result.antiresonances(band=band)]:
         table.add_row(mode.kind, f"{mode.frequency_hz:.3f}", f"{mode.damping:.4f}",
                       f"{mode.magnitude_db:.1f}")
     return table
@@ -104,6 +104,10 @@ def frf_command(
     dt: Annotated[
         float | None, typer.Option("--dt", help="Sampling interval in s (default: the time column).")
     ] = None,
+    band: Annotated[
+        str | None,
+        typer.Option("--band", help="Search modes and fit only between low:high Hz."),
+    ] = None,
     fit: Annotated[
         Fit, typer.Option("--fit", help="Also fit a continuous two-mass model (JSON 'fit').")
     ] = Fit.none,
@@ -147,7 +151,12 @@ def frf_command(
         data, method.value, segment=segment, overlap=overlap, periods=periods,
         transient=transient, lines=lines,
     )
-    doc = result.to_dict()
+    search = None
+    if band is not None:
+        from .signal import parse_band
+
+        search = parse_band(band)
+    doc = result.to_dict(band=search)
     if lines is not None and periods is not None:
         try:  # an odd or random-odd grid leaves lines where distortions show
             dist = nonlinear_distortion(data, lines, periods=periods, transient=transient)
@@ -159,18 +168,18 @@ def frf_command(
                 f"{k} {v:.1f}" for k, v in doc["distortion_db"].items()))
     model = None
     if fit is Fit.two_mass:
-        model = fit_two_mass(result, output=measured.value)
+        model = fit_two_mass(result, output=measured.value, band=search)
         doc["fit"] = fit_doc(model)
     if csv_out is not None:
         result.to_csv(csv_out)
         typer.echo(f"wrote {csv_out}", err=True)
     if plot is not None:
-        result.plot(model=model).save(plot)
+        result.plot(model=model, band=search).save(plot)
         typer.echo(f"wrote {plot}", err=True)
     if is_stdout(json_out):
         write_json(doc, json_out)
         return
-    Console().print(modes_table(result))
+    Console().print(modes_table(result, search))
     if model is not None:
         Console().print(
             f"two-mass fit: resonance {model.resonance_hz:.2f} Hz (zeta {model.resonance_damping:.4f}), "

@@ -133,6 +133,7 @@ def _pick(
     level = 20.0 * np.log10(np.abs(g))
     peaks, props = sps.find_peaks(level, prominence=prominence_db)
     trusted = _trusted(result, ok, min_coherence)
+    resolution = float(np.min(np.diff(result.frequency_hz)))  # line spacing of the estimate
     mag = np.abs(g)
     modes = []
     for i, left, right in zip(peaks, props["left_bases"], props["right_bases"], strict=True):

@@ -137,8 +137,10 @@ class FRF:
         return antiresonances(self, **kwargs)
 
     # ----------------------------------------------------------------- output
-    def to_dict(self, *, modes: bool = True) -> dict[str, Any]:
+    def to_dict(self, *, band: tuple[float, float] | None = None) -> dict[str, Any]:
         """The JSON layout of ``feeddrive frf --json`` (NaN written as null).
+
+        ``band`` [Hz] limits the search for resonances and antiresonances.
 
         Keys: ``method, frequency_hz, real, imag, coherence, std, resonances,
         antiresonances`` (the contract), then ``dt, averages, noise_std,
@@ -151,8 +153,8 @@ class FRF:
             "imag": _none_for_nan(self.response.imag),
             "coherence": _none_for_nan(self.coherence),
             "std": _none_for_nan(self.std),
-            "resonances": [m.to_dict() for m in self.resonances()] if modes else [],
-            "antiresonances": [m.to_dict() for m in self.antiresonances()] if modes else [],
+            "resonances": [m.to_dict() for m in self.resonances(band=band)],
+            "antiresonances": [m.to_dict() for m in self.antiresonances(band=band)],
             "dt": self.dt,
             "averages": self.averages,
             "noise_std": _none_for_nan(self.noise_std),
@@ -213,7 +215,10 @@ class FRF:
             nonlinear_std=optional("nonlinear_std"),
         )
 
-    def plot(self, *, model: Any = None, title: str | None = None) -> Plot:
+    def plot(
+        self, *, model: Any = None, title: str | None = None,
+        band: tuple[float, float] | None = None,
+    ) -> Plot:
         """Bode plot of the estimate with its 2-sigma band and coherence.
 
         Parameters
@@ -223,6 +228,8 @@ class FRF:
             :func:`feeddrive.frequency.fit_two_mass`) drawn over the measurement.
         title : str, optional
             Figure title.
+        band : (float, float), optional
+            Mark only the modes between these frequencies [Hz].
 
         Returns
         -------
@@ -231,4 +238,4 @@ class FRF:
         """
         from feeddrive.plot.frf import plot_frf
 
-        return plot_frf(self, model=model, title=title)
+        return plot_frf(self, model=model, title=title, band=band)

@@ -12,7 +12,10 @@ from feeddrive.plot._figure import Curve, Plot
 __all__ = ["plot_frf"]
 
 
-def plot_frf(result: Any, *, model: Any = None, title: str | None = None) -> Plot:
+def plot_frf(
+    result: Any, *, model: Any = None, title: str | None = None,
+    band: tuple[float, float] | None = None,
+) -> Plot:
     """Magnitude, phase and coherence of a :class:`feeddrive.frequency.FRF`.
 
     Parameters
@@ -24,6 +27,8 @@ def plot_frf(result: Any, *, model: Any = None, title: str | None = None) -> Plo
         Anything with ``response(frequency_hz)`` (a fitted model), drawn over it.
     title : str, optional
         Figure title (default: method and signal names).
+    band : (float, float), optional
+        Mark only the modes between these frequencies [Hz].
 
     Returns
     -------
@@ -68,8 +73,8 @@ def plot_frf(result: Any, *, model: Any = None, title: str | None = None) -> Plo
         curves["model"] = Curve(fm, mdb, "magnitude")
         curves["model phase"] = Curve(fm, mph, "phase")
     marks: dict[str, float] = {}
-    for kind, modes in (("resonance", result.resonances()),
-                        ("antiresonance", result.antiresonances())):
+    for kind, modes in (("resonance", result.resonances(band=band)),
+                        ("antiresonance", result.antiresonances(band=band))):
         for i, m in enumerate(modes):
             marks[f"{kind} {i}"] = m.frequency_hz
             ax_mag.axvline(m.frequency_hz, ls=":" if kind == "resonance" else "--", lw=0.7,
