@@ -16,10 +16,12 @@ from . import (
     design,  # noqa: E402,F401
     drive,  # noqa: E402,F401
     fleet,  # noqa: E402,F401
+    frf,  # noqa: E402,F401
     identify,  # noqa: E402,F401
     paper,  # noqa: E402,F401
     report,  # noqa: E402,F401
     reproduce,  # noqa: E402,F401
+    signal,  # noqa: E402,F401
     simulate,  # noqa: E402,F401
     validity,  # noqa: E402,F401
 )
