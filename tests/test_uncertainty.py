@@ -337,3 +337,16 @@ def test_covariance_is_symmetric_positive_and_aligned_for_any_stable_system(syst
     assert unc.pole_std.shape == (model.poles.size, 2) and len(unc.resonances) == int(
         np.sum(model.poles.imag > 1e-9 * np.maximum(1.0, np.abs(model.poles)))
     )
+
+
+@pytest.mark.parametrize("estimator", [IV, ARMAX, OutputError])
+def test_robust_option_of_the_noise_aware_estimators(estimator) -> None:
+    white = _record(2000, 0.3, 14, equation=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        classical = estimator(order=3, delay=1).fit(white).model_
+        robust = estimator(order=3, delay=1, covariance="robust").fit(white).model_
+    assert robust.covariance_method == "robust"
+    # on white residuals the sandwich estimates the same covariance
+    ratio = robust.a_std[1:] / classical.a_std[1:]
+    assert np.all((ratio > 0.75) & (ratio < 1.33)), ratio
