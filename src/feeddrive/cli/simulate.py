@@ -66,17 +66,9 @@ class SignalKind(str, Enum):
     chirp = "chirp"
 
 
-def build_signal(
-    kind: str,
-    amplitude: float,
-    start: float,
-    width: float | None,
-    seed: int | None,
-    bit_time: float,
-    f0: float,
-    f1: float,
-    t_end: float,
-) -> signals.Signal:
+def build_signal(kind: str, amplitude: float, start: float, width: float | None,
+                 seed: int | None, bit_time: float, f0: float, f1: float,
+                 t_end: float) -> signals.Signal:
     """The test signal the CLI options describe (``width`` defaults to the rest of the record)."""
     rest = t_end - start
     if kind in ("rect", "tri") and width is None:
@@ -159,17 +151,8 @@ def simulate(
         raise ParameterError(f"--out {out}: the suffix must be .csv or .parquet")
     drive = FeedDrive.paper(amplifier=amplifier)
     t_end = dt * samples  # a signal without --width lasts through the last sample
-    sig = build_signal(
-        signal.value,
-        amplitude,
-        start,
-        width,
-        seed,
-        dt if bit_time is None else bit_time,
-        f0,
-        f1,
-        t_end,
-    )
+    sig = build_signal(signal.value, amplitude, start, width, seed,
+                       dt if bit_time is None else bit_time, f0, f1, t_end)
     kwargs = {input.value: sig}
     record = drive.simulate(**kwargs, dt=dt, samples=samples, line_phase=line_phase)
     columns = None if all_columns else CONTRACT_COLUMNS
