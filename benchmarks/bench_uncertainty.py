@@ -32,8 +32,8 @@ from feeddrive.ident.arx import Factorization
 from feeddrive.ident.covariance import arx_covariance
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.recommend import RecommendationRule
+from feeddrive.ident.regions import cancellation_overlap
 from feeddrive.ident.regressor import Layout, n_params
-from feeddrive.ident.uncertainty import cancellation_overlap
 
 ORDERS = range(1, 11)
 

@@ -29,8 +29,8 @@ from feeddrive.ident import (
 )
 from feeddrive.ident.covariance import newey_west_lags
 from feeddrive.ident.lagged import regressor_matrix
+from feeddrive.ident.regions import regions_overlap
 from feeddrive.ident.regressor import Layout
-from feeddrive.ident.uncertainty import regions_overlap
 from ident_systems import stable_systems
 
 A3 = np.real(np.poly([0.85 * np.exp(0.4j), 0.85 * np.exp(-0.4j), 0.5]))

@@ -23,7 +23,7 @@ A step of a measure from one order to the next is *large* when it is at least
     ``cancellation_distance`` of a zero (the fixed-distance rule), or, when
     the table has the column ``pole_zero_overlap``, a pole and a zero whose
     ``cancellation_level`` confidence regions overlap (the confidence-region
-    rule, :func:`feeddrive.ident.uncertainty.regions_overlap`), whichever order
+    rule, :func:`feeddrive.ident.regions.regions_overlap`), whichever order
     is lower; the reason names the rule that decided and reports the other;
     abstains when no order has either.
 ``a_tilde``, ``step_response``

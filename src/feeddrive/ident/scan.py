@@ -41,9 +41,9 @@ from feeddrive.ident.iv import IV
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.oe import OutputError
 from feeddrive.ident.recommend import RecommendationRule, Verdict, compute_verdicts, recommend
+from feeddrive.ident.regions import cancellation_overlap
 from feeddrive.ident.regressor import Initial, Layout, check_initial, n_params
 from feeddrive.ident.summary import html_table, scan_cells, text_table
-from feeddrive.ident.uncertainty import cancellation_overlap
 from feeddrive.validate.residuals import autocorrelation, ljung_box, whiteness_limit
 
 __all__ = ["METHODS", "Method", "OrderScan", "order_scan"]
