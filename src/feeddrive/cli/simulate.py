@@ -85,17 +85,9 @@ class SignalKind(str, Enum):
     chirp = "chirp"
 
 
-def build_signal(
-    kind: str,
-    amplitude: float,
-    start: float,
-    width: float | None,
-    seed: int | None,
-    bit_time: float,
-    f0: float,
-    f1: float,
-    t_end: float,
-) -> signals.Signal:
+def build_signal(kind: str, amplitude: float, start: float, width: float | None,
+                 seed: int | None, bit_time: float, f0: float, f1: float,
+                 t_end: float) -> signals.Signal:
     """The test signal the CLI options describe (``width`` defaults to the rest of the record)."""
     from feeddrive import signals
 
