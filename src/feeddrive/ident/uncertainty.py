@@ -274,11 +274,12 @@ class Uncertainty:
         self.pole_cov, self.zero_cov = _complex_cov(gp, cov), _complex_cov(gz, cov)
         sa, sb = float(g.a.sum()), float(g.b.sum())
         lags = np.arange(g.order + 1)
-        grad_gain = self._sb.sum(axis=0) / sa - (sb / sa**2) * self._sa.sum(axis=0)
-        self.gain_std = float(np.sqrt(_var(grad_gain, cov)))
-        ta, tb = (lags @ g.a) / sa, (lags @ g.b) / sb
-        grad_at = ((lags - tb) / sb) @ self._sb - ((lags - ta) / sa) @ self._sa
-        self.a_tilde_std = float(np.sqrt(_var(grad_at, cov)))
+        with np.errstate(divide="ignore", invalid="ignore"):  # no gain (B(1) = 0): NaN
+            grad_gain = self._sb.sum(axis=0) / sa - (sb / sa**2) * self._sa.sum(axis=0)
+            self.gain_std = float(np.sqrt(_var(grad_gain, cov)))
+            ta, tb = (lags @ g.a) / sa, (lags @ g.b) / sb
+            grad_at = ((lags - tb) / sb) @ self._sb - ((lags - ta) / sa) @ self._sa
+            self.a_tilde_std = float(np.sqrt(_var(grad_at, cov)))
         up = self._upper_poles()
         f, gf, zeta, gzeta = _resonance_gradients(self.poles[up], gp[up], g.dt)
         f_sd, z_sd = np.sqrt(_var(gf, cov)), np.sqrt(_var(gzeta, cov))
