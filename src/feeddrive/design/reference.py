@@ -22,7 +22,9 @@ def reference_states(plant: DesignPlant) -> tuple[np.ndarray, np.ndarray]:
     Nx = sol[:n]
     rhs = np.concatenate([Nx * plant.dt - B[:, 0] / plant.velocity_gain, [0.0]])
     Mx, *_ = np.linalg.lstsq(np.vstack([A - eye, C]), rhs, rcond=None)
-    residual = np.linalg.norm(np.vstack([A - eye, C]) @ Mx - rhs) / max(np.linalg.norm(rhs), 1e-300)
+    residual = np.linalg.norm(np.vstack([A - eye, C]) @ Mx - rhs) / max(
+        float(np.linalg.norm(rhs)), 1e-300
+    )
     if residual > 1e-6:
         raise ParameterError(f"no steady ramp state for this model (residual {residual:.2g})")
     return Nx, Mx
@@ -50,7 +52,7 @@ def acceleration_states(plant: DesignPlant, Mx: np.ndarray) -> tuple[np.ndarray,
     lhs = np.block([[A - np.eye(n), B], [C, np.zeros((1, 1))]])
     rhs = np.concatenate([plant.dt * Mx, [0.0]])
     sol, *_ = np.linalg.lstsq(lhs, rhs, rcond=None)
-    residual = np.linalg.norm(lhs @ sol - rhs) / max(np.linalg.norm(rhs), 1e-300)
+    residual = np.linalg.norm(lhs @ sol - rhs) / max(float(np.linalg.norm(rhs)), 1e-300)
     if residual > 1e-6:
         raise ParameterError(
             f"no steady acceleration state for this model (residual {residual:.2g})"
