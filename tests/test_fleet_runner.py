@@ -315,11 +315,11 @@ def test_the_cluster_start_up_is_shown_apart_from_the_work(tmp_path: Path) -> No
     import re
 
     pattern = str(fleet(**TINY) / "*" / "*.parquet")
-    res = CliRunner().invoke(
-        app, ["fleet", "identify", pattern, "--store", str(tmp_path / "s.sqlite"), "--workers", "1"]
-    )
-    assert res.exit_code == 0, res.output
-    text = " ".join(res.output.split())
+    # in its own process: another LocalCluster of this module holds the default ports
+    run = _cli("identify", pattern, "--store", str(tmp_path / "s.sqlite"), "--workers", "1")
+    _, err = run.communicate(timeout=300)
+    assert run.returncode == 0, err
+    text = " ".join(err.split())
     m = re.search(
         r"24 identified in ([\d.]+) s \(besides ([\d.]+) s starting the cluster and ([\d.]+) s "
         r"closing it: ([\d.]+) s in all\)",
