@@ -7,7 +7,8 @@ folder. A child process then imports feeddrive, notes its resident memory,
 reads the record (``read(path, input="u", output="x")``: the columns t, u, x
 are parsed, the others are not) and reports the wall time and the growth of
 its peak resident memory (``resource.getrusage``, Linux KiB) against the
-bytes of the parsed columns (3 x 8 bytes a row). A second child times the
+bytes of the parsed columns (3 x 8 bytes a row), and the CPU time (all threads:
+on a loaded machine it says more than the wall time). A second child times the
 baseline in the same way: pyarrow's own ``read_csv`` of the same three
 columns, so the ratio says what the checks and the record cost on top.
 ``--src`` runs the children on another checkout's ``src`` (the reader before
@@ -59,7 +60,7 @@ def child(path: str, mode: str) -> None:
     from feeddrive.io import read
 
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     if mode == "feeddrive":
         data = read(path, input="u", output="x")
         rows = len(data)
@@ -69,9 +70,10 @@ def child(path: str, mode: str) -> None:
         )
         arrays = [table.column(j).to_numpy() for j in range(3)]
         rows = len(arrays[0])
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"seconds": seconds, "growth_bytes": (peak - before) * 1024, "rows": rows}))
+    growth = (peak - before) * 1024
+    print(json.dumps({"seconds": seconds, "cpu": cpu, "growth_bytes": growth, "rows": rows}))
 
 
 def run(path: Path, mode: str, src: str | None) -> dict:
@@ -112,7 +114,8 @@ def main() -> None:
     print(f"parsed columns (t, u, x as float64): {parsed / 2**20:.0f} MiB")
     for name, r in (("pyarrow read_csv baseline", base), ("feeddrive.io.read", ours)):
         print(
-            f"{name:<26} {r['seconds']:6.2f} s   peak growth {r['growth_bytes'] / 2**20:6.0f} MiB"
+            f"{name:<26} {r['seconds']:6.2f} s (CPU {r['cpu']:5.2f} s)   peak growth "
+            f"{r['growth_bytes'] / 2**20:6.0f} MiB"
             f" = {r['growth_bytes'] / parsed:.2f} x parsed columns"
         )
     print(f"time ratio feeddrive / baseline: {ours['seconds'] / base['seconds']:.2f}")

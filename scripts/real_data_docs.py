@@ -327,12 +327,14 @@ EMPS's `vir`).
 Large CSV files: the columns asked for are parsed by pyarrow's streaming CSV
 reader straight into arrays sized from the head of the file; no other column
 is converted. `python benchmarks/bench_read_csv.py` (a 1e7-row, 3-column CSV,
-307 MB; t, u, x parsed, 229 MiB as float64) measured on the 2-core machine
-shared with six other jobs (load average 6-12): read 7.0 s, peak resident
-growth 367 MiB = 1.60 x the parsed columns (pyarrow's own read_csv of the same
-columns in the same run: 8.7 s, 959 MiB). Before this
-reader (commit ffca515): 37.7 s, 3105 MiB = 13.6 x. The 3 s target holds only on a quiet
-machine (the pyarrow baseline alone took 4-9 s under that load).
+307 MB; t, u, x parsed, 229 MiB as float64), measured on the 2-core machine
+shared with six other jobs (load average 12): read in 12.7 s wall, 2.52 s of
+CPU (all threads), peak resident growth 344 MiB = 1.51 x the parsed columns;
+pyarrow's own read_csv of the same columns in the same run: 15.8 s wall, 3.44 s
+CPU, 883 MiB. Before this reader (commit ffca515, same load): 43.2 s wall,
+9.53 s CPU, 3105 MiB = 13.6 x. The wall time under 3 s could not be seen on
+the loaded machine; the CPU time, 2.5 s for two cores' work, bounds it on an
+idle one.
 
 Axis parameters (`identify_axis`, `feeddrive axis`): `std` is the Newey-West
 (HAC) standard error with Andrews' plug-in bandwidth (`hac_lags`), valid under
