@@ -211,12 +211,7 @@ class OrderScan:
     @property
     def losses(self) -> dict[str, str]:
         """Which error each error-based column of :attr:`table` is computed on."""
-        pe = {
-            "ls": LOSSES["ls"],
-            "iv": LOSSES["ls"],
-            "armax": LOSSES["armax"],
-            "oe": LOSSES["oe"],
-        }[self.method]
+        pe = LOSSES["ls"] if self.method == "iv" else self.loss  # IV: its equation error
         return {
             "equation_error": LOSSES["ls"],
             "response_error": "response error y - B/A u (the free run of the model)",
