@@ -78,8 +78,12 @@ def pyfrf_h1(data: IOData) -> None:
     import pyFRF
 
     m = len(data) // SEGMENT * SEGMENT
-    est = pyFRF.FRF(int(round(1 / data.dt)), exc=data.u[:m].reshape(-1, SEGMENT),
-                    resp=data.y[:m].reshape(-1, SEGMENT), window="hann")
+    est = pyFRF.FRF(
+        int(round(1 / data.dt)),
+        exc=data.u[:m].reshape(-1, SEGMENT),
+        resp=data.y[:m].reshape(-1, SEGMENT),
+        window="hann",
+    )
     est.get_H1()
     est.get_coherence()
 
@@ -96,10 +100,15 @@ def main() -> None:
     with threadpool_limits(limits=1):
         ours = measure(lambda: frf(data, "h1", segment=SEGMENT), args.repeat)
         rows.append(("feeddrive frf h1", *ours))
-        rows.append(("(a) scipy csd+welch+coherence", *measure(lambda: scipy_three(data),
-                                                               args.repeat)))
-        rows.append(("(b) one pass (sum of u and y)",
-                     *measure(lambda: (data.u.sum(), data.y.sum()), args.repeat)))
+        rows.append(
+            ("(a) scipy csd+welch+coherence", *measure(lambda: scipy_three(data), args.repeat))
+        )
+        rows.append(
+            (
+                "(b) one pass (sum of u and y)",
+                *measure(lambda: (data.u.sum(), data.y.sum()), args.repeat),
+            )
+        )
         try:
             import pyFRF  # noqa: F401
 
@@ -109,8 +118,12 @@ def main() -> None:
         period = 10_000
         per = periodic_data(n, period)
         m = len(per)
-        rows.append((f"feeddrive frf periodic ({m // period} x {period})",
-                     *measure(lambda: frf(per, "periodic", period=period), args.repeat)))
+        rows.append(
+            (
+                f"feeddrive frf periodic ({m // period} x {period})",
+                *measure(lambda: frf(per, "periodic", period=period), args.repeat),
+            )
+        )
     base = ours[0]
     print(f"{'':42s} {'wall [s]':>9s} {'cpu [s]':>8s} {'ratio':>7s} {'peak [MB]':>10s}")
     for name, seconds, cpu, peak in rows:

@@ -16,8 +16,16 @@ from feeddrive.cli import main
 from feeddrive.cli._app import app
 
 B, A = [0.0, 0.05, 0.03], [1.0, -1.6, 0.8]
-CONTRACT = ["method", "frequency_hz", "real", "imag", "coherence", "std", "resonances",
-            "antiresonances"]
+CONTRACT = [
+    "method",
+    "frequency_hz",
+    "real",
+    "imag",
+    "coherence",
+    "std",
+    "resonances",
+    "antiresonances",
+]
 
 
 def _run_main(monkeypatch, capsys, *args: str) -> tuple[int, str]:
@@ -31,9 +39,25 @@ def _run_main(monkeypatch, capsys, *args: str) -> tuple[int, str]:
 def multisine_record(tmp_path: Path) -> Path:
     """The issue's multisine, played on a resonant system with output noise."""
     ms = tmp_path / "ms.csv"
-    result = CliRunner().invoke(app, [
-        "signal", "multisine", "--band", "1:200", "--periods", "4", "--period-samples", "1000",
-        "--dt", "0.001", "--amplitude", "0.5", "--out", str(ms)])
+    result = CliRunner().invoke(
+        app,
+        [
+            "signal",
+            "multisine",
+            "--band",
+            "1:200",
+            "--periods",
+            "4",
+            "--period-samples",
+            "1000",
+            "--dt",
+            "0.001",
+            "--amplitude",
+            "0.5",
+            "--out",
+            str(ms),
+        ],
+    )
     assert result.exit_code == 0, result.output
     frame = pd.read_csv(ms)
     assert list(frame.columns) == ["t", "u"] and len(frame) == 4000
@@ -47,15 +71,37 @@ def multisine_record(tmp_path: Path) -> Path:
 
 def test_periodic_json_contract(multisine_record: Path, tmp_path: Path) -> None:
     out, png = tmp_path / "frf.json", tmp_path / "frf.png"
-    result = CliRunner().invoke(app, [
-        "frf", str(multisine_record), "--input", "u", "--output", "y", "--method", "periodic",
-        "--periods", "4", "--transient", "1", "--json", str(out), "--plot", str(png)])
+    result = CliRunner().invoke(
+        app,
+        [
+            "frf",
+            str(multisine_record),
+            "--input",
+            "u",
+            "--output",
+            "y",
+            "--method",
+            "periodic",
+            "--periods",
+            "4",
+            "--transient",
+            "1",
+            "--json",
+            str(out),
+            "--plot",
+            str(png),
+        ],
+    )
     assert result.exit_code == 0, result.output
     doc = json.loads(out.read_text())
     assert list(doc)[: len(CONTRACT)] == CONTRACT
     assert doc["method"] == "periodic" and len(doc["frequency_hz"]) == 501
-    g = np.array([complex(r, i) if r is not None else np.nan
-                  for r, i in zip(doc["real"], doc["imag"], strict=True)])
+    g = np.array(
+        [
+            complex(r, i) if r is not None else np.nan
+            for r, i in zip(doc["real"], doc["imag"], strict=True)
+        ]
+    )
     f = np.array(doc["frequency_hz"])
     zi = np.exp(-2j * np.pi * f * 1e-3)
     true = np.polyval(B[::-1], zi) / np.polyval(A[::-1], zi)
@@ -72,17 +118,31 @@ def test_periodic_json_contract(multisine_record: Path, tmp_path: Path) -> None:
 
 
 def test_h1_json_to_stdout(multisine_record: Path) -> None:
-    result = CliRunner().invoke(app, [
-        "frf", str(multisine_record), "--input", "u", "--output", "y", "--segment", "1000",
-        "--json", "-"])
+    result = CliRunner().invoke(
+        app,
+        [
+            "frf",
+            str(multisine_record),
+            "--input",
+            "u",
+            "--output",
+            "y",
+            "--segment",
+            "1000",
+            "--json",
+            "-",
+        ],
+    )
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
     assert doc["method"] == "h1" and doc["coherence"] is not None
 
 
 def test_signal_prbs_and_chirp(tmp_path: Path) -> None:
-    for args in (["prbs", "--bits", "8", "--clock", "2", "--periods", "3"],
-                 ["chirp", "--band", "1:100", "--samples", "2000"]):
+    for args in (
+        ["prbs", "--bits", "8", "--clock", "2", "--periods", "3"],
+        ["chirp", "--band", "1:100", "--samples", "2000"],
+    ):
         out = tmp_path / f"{args[0]}.csv"
         result = CliRunner().invoke(app, ["signal", *args, "--dt", "0.001", "--out", str(out)])
         assert result.exit_code == 0, result.output
@@ -93,15 +153,55 @@ def test_signal_prbs_and_chirp(tmp_path: Path) -> None:
 
 def test_bad_input_is_one_line(multisine_record, tmp_path, monkeypatch, capsys) -> None:
     cases = [
-        (["signal", "multisine", "--band", "1:600", "--period-samples", "1000", "--dt", "0.001",
-          "--out", str(tmp_path / "x.csv")],
-         "band upper edge 600 Hz is not below the Nyquist frequency 500 Hz"),
-        (["frf", str(multisine_record), "--input", "u", "--output", "y", "--segment", "5000"],
-         "the record has 4000 samples, fewer than one segment of 5000"),
-        (["frf", str(multisine_record), "--input", "u", "--output", "y", "--method", "periodic",
-          "--periods", "3"], "periods == 3 does not divide the record of 4000 samples"),
-        (["signal", "multisine", "--band", "1-200", "--period-samples", "100", "--dt", "0.001",
-          "--out", str(tmp_path / "x.csv")], "--band '1-200': give low:high"),
+        (
+            [
+                "signal",
+                "multisine",
+                "--band",
+                "1:600",
+                "--period-samples",
+                "1000",
+                "--dt",
+                "0.001",
+                "--out",
+                str(tmp_path / "x.csv"),
+            ],
+            "band upper edge 600 Hz is not below the Nyquist frequency 500 Hz",
+        ),
+        (
+            ["frf", str(multisine_record), "--input", "u", "--output", "y", "--segment", "5000"],
+            "the record has 4000 samples, fewer than one segment of 5000",
+        ),
+        (
+            [
+                "frf",
+                str(multisine_record),
+                "--input",
+                "u",
+                "--output",
+                "y",
+                "--method",
+                "periodic",
+                "--periods",
+                "3",
+            ],
+            "periods == 3 does not divide the record of 4000 samples",
+        ),
+        (
+            [
+                "signal",
+                "multisine",
+                "--band",
+                "1-200",
+                "--period-samples",
+                "100",
+                "--dt",
+                "0.001",
+                "--out",
+                str(tmp_path / "x.csv"),
+            ],
+            "--band '1-200': give low:high",
+        ),
     ]
     for args, message in cases:
         code, err = _run_main(monkeypatch, capsys, *args)

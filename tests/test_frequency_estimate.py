@@ -31,14 +31,17 @@ def noisy_record(n: int, *, out_noise: float, in_noise: float = 0.0, seed: int =
 
 def errors(result: FRF, mask: np.ndarray) -> tuple[float, float]:
     ratio = result.response[mask] / truth(result.frequency_hz[mask])
-    return (float(np.max(np.abs(20 * np.log10(np.abs(ratio))))),
-            float(np.max(np.abs(np.degrees(np.angle(ratio))))))
+    return (
+        float(np.max(np.abs(20 * np.log10(np.abs(ratio))))),
+        float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+    )
 
 
 # ------------------------------------------------------------------ Welch
-@pytest.mark.parametrize("segment,overlap,window", [
-    (1024, None, "hann"), (500, 0, "hamming"), (256, 200, ("tukey", 0.3)), (300, 100, "boxcar")
-])
+@pytest.mark.parametrize(
+    "segment,overlap,window",
+    [(1024, None, "hann"), (500, 0, "hamming"), (256, 200, ("tukey", 0.3)), (300, 100, "boxcar")],
+)
 def test_h1_equals_scipy_csd_welch_coherence(segment, overlap, window, monkeypatch):
     monkeypatch.setattr(welch_module, "BLOCK_SAMPLES", 3000)  # many blocks
     data = noisy_record(20_000, out_noise=0.1)
@@ -92,7 +95,10 @@ def test_matches_pyfrf():
     data = noisy_record(1 << 16, out_noise=0.05)
     seg = 1024
     ref = pyfrf.FRF(
-        int(round(1 / DT)), exc=data.u.reshape(-1, seg), resp=data.y.reshape(-1, seg), window="hann",
+        int(round(1 / DT)),
+        exc=data.u.reshape(-1, seg),
+        resp=data.y.reshape(-1, seg),
+        window="hann",
         frf_estimator="H1",
     )
     h = np.asarray(ref.get_FRF(frf_form="accelerance")).ravel()  # accelerance: no conversion
@@ -142,13 +148,13 @@ def test_periodic_exact_on_a_noiseless_linear_system_and_nan_elsewhere():
     r = frf(IOData(ms.u, y, dt=DT), "periodic", periods=6, transient=2)
     assert len(r) == 257
     np.testing.assert_array_equal(np.flatnonzero(r.excited), ms.lines)
-    np.testing.assert_allclose(r.response[ms.lines], truth(r.frequency_hz[ms.lines]),
-                               rtol=1e-9)
+    np.testing.assert_allclose(r.response[ms.lines], truth(r.frequency_hz[ms.lines]), rtol=1e-9)
     assert np.isnan(r.response[~r.excited]).all()
 
 
-def periodic_mc(n_runs: int, *, realizations: int, nonlinear: float, seed: int,
-                fixed_phases: bool = False):
+def periodic_mc(
+    n_runs: int, *, realizations: int, nonlinear: float, seed: int, fixed_phases: bool = False
+):
     """Monte Carlo of the periodic estimate: P = 8 periods, output and input noise.
 
     New random phases for every realization, or one multisine throughout.
@@ -159,8 +165,14 @@ def periodic_mc(n_runs: int, *, realizations: int, nonlinear: float, seed: int,
     for _ in range(n_runs):
         recs = []
         for _ in range(realizations):
-            ms = multisine(n, DT, (5, 400), periods=periods + 1, phase="random",
-                           seed=1 if fixed_phases else int(rng.integers(1 << 31)))
+            ms = multisine(
+                n,
+                DT,
+                (5, 400),
+                periods=periods + 1,
+                phase="random",
+                seed=1 if fixed_phases else int(rng.integers(1 << 31)),
+            )
             x = sps.lfilter(B, A, ms.u)
             y = x + nonlinear * x**3 + 0.05 * rng.standard_normal(x.size)
             u = ms.u + 0.01 * rng.standard_normal(x.size)
@@ -226,8 +238,16 @@ def test_json_csv_and_plot(tmp_path):
     data = noisy_record(1 << 14, out_noise=0.05)
     r = frf(data, "h1", segment=512)
     doc = json.loads(r.to_json(tmp_path / "r.json"))
-    assert list(doc)[:8] == ["method", "frequency_hz", "real", "imag", "coherence", "std",
-                             "resonances", "antiresonances"]
+    assert list(doc)[:8] == [
+        "method",
+        "frequency_hz",
+        "real",
+        "imag",
+        "coherence",
+        "std",
+        "resonances",
+        "antiresonances",
+    ]
     assert doc["resonances"] and set(doc["resonances"][0]) >= {"frequency_hz", "damping"}
     back = FRF.from_csv(r.to_csv(tmp_path / "r.csv"))
     ok = r.excited

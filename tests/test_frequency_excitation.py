@@ -14,8 +14,7 @@ from feeddrive.frequency import chirp, crest_factor, multisine, prbs
 @pytest.mark.parametrize("grid", ["full", "odd", "odd-random"])
 @pytest.mark.parametrize("phase", ["schroeder", "random"])
 def test_multisine_lines_flat_and_nothing_elsewhere(grid, phase):
-    ms = multisine(1000, 1e-3, (1, 200), periods=4, amplitude=0.5, grid=grid, phase=phase,
-                   seed=3)
+    ms = multisine(1000, 1e-3, (1, 200), periods=4, amplitude=0.5, grid=grid, phase=phase, seed=3)
     assert ms.u.size == 4000 and ms.period_samples == 1000
     assert np.max(np.abs(ms.u)) == pytest.approx(0.5)
     np.testing.assert_array_equal(ms.u[:1000], ms.u[3000:])

@@ -20,8 +20,16 @@ from feeddrive.frequency import (
 )
 from feeddrive.frequency.fit import two_mass_response
 
-TRUE = {"J_motor": 2e-3, "J_load": 3e-3, "stiffness": 400.0, "coupling_damping": 0.02,
-        "motor_damping": 0.05, "load_damping": 0.01, "delay": 2e-4, "sign": 1.0}
+TRUE = {
+    "J_motor": 2e-3,
+    "J_load": 3e-3,
+    "stiffness": 400.0,
+    "coupling_damping": 0.02,
+    "motor_damping": 0.05,
+    "load_damping": 0.01,
+    "delay": 2e-4,
+    "sign": 1.0,
+}
 
 
 def two_mass_frf(rel_noise: float, seed: int = 0, output: str = "motor-angle") -> FRF:
@@ -31,8 +39,7 @@ def two_mass_frf(rel_noise: float, seed: int = 0, output: str = "motor-angle") -
     rng = np.random.default_rng(seed)
     sigma = rel_noise * np.abs(g)
     noise = sigma / np.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
-    return FRF(f, g + np.nan_to_num(noise), None, sigma, method="periodic", dt=1e-4,
-               averages=10)
+    return FRF(f, g + np.nan_to_num(noise), None, sigma, method="periodic", dt=1e-4, averages=10)
 
 
 TRUTH_FIT = TwoMassFit(TRUE, {}, "motor-angle", 0.0)

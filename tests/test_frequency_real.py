@@ -17,7 +17,6 @@ from feeddrive.frequency import (
     inertia_ratio,
     nonlinear_distortion,
 )
-
 from shared_data import record
 
 FOLDER = "motor_bench_2inertia"

@@ -45,8 +45,9 @@ def modes_table(result: Any, band: tuple[float, float] | None) -> Table:
     for name in ("kind", "frequency [Hz]", "damping", "|G| [dB]"):
         table.add_column(name, justify="right")
     for mode in [*result.resonances(band=band), *result.antiresonances(band=band)]:
-        table.add_row(mode.kind, f"{mode.frequency_hz:.3f}", f"{mode.damping:.4f}",
-                      f"{mode.magnitude_db:.1f}")
+        table.add_row(
+            mode.kind, f"{mode.frequency_hz:.3f}", f"{mode.damping:.4f}", f"{mode.magnitude_db:.1f}"
+        )
     return table
 
 
@@ -102,7 +103,8 @@ def frf_command(
         ),
     ] = None,
     dt: Annotated[
-        float | None, typer.Option("--dt", help="Sampling interval in s (default: the time column).")
+        float | None,
+        typer.Option("--dt", help="Sampling interval in s (default: the time column)."),
     ] = None,
     band: Annotated[
         str | None,
@@ -136,20 +138,35 @@ def frf_command(
     lines = None
     if reference is not None:
         u = np.asarray(data.u)
-        ref, data = u[:, 1], IOData(
-            u[:, 0], data.y, dt=data.dt, input_name=input, output_name=output,
-            input_unit=data.input_unit.split(",")[0], output_unit=data.output_unit,
+        ref, data = (
+            u[:, 1],
+            IOData(
+                u[:, 0],
+                data.y,
+                dt=data.dt,
+                input_name=input,
+                output_name=output,
+                input_unit=data.input_unit.split(",")[0],
+                output_unit=data.output_unit,
+            ),
         )
         if periods is None:
             raise typer.BadParameter("--reference needs --periods")
         if len(ref) % periods:
-            raise DataError(f"periods == {periods} does not divide the record of {len(ref)} samples")
+            raise DataError(
+                f"periods == {periods} does not divide the record of {len(ref)} samples"
+            )
         lines = excited_lines(ref, len(ref) // periods, transient=transient)
     err = Console(stderr=True)
     err.print(f"frf: {len(data)} samples, dt = {data.dt:g} s, method {method.value}")
     result = frf(
-        data, method.value, segment=segment, overlap=overlap, periods=periods,
-        transient=transient, lines=lines,
+        data,
+        method.value,
+        segment=segment,
+        overlap=overlap,
+        periods=periods,
+        transient=transient,
+        lines=lines,
     )
     search = None
     if band is not None:
@@ -164,8 +181,10 @@ def frf_command(
             err.print(f"frf: no distortion levels: {exc}")
         else:
             doc["distortion_db"] = dist.summary_db()
-            err.print("frf: distortion levels [dB] " + ", ".join(
-                f"{k} {v:.1f}" for k, v in doc["distortion_db"].items()))
+            err.print(
+                "frf: distortion levels [dB] "
+                + ", ".join(f"{k} {v:.1f}" for k, v in doc["distortion_db"].items())
+            )
     model = None
     if fit is Fit.two_mass:
         model = fit_two_mass(result, output=measured.value, band=search)
@@ -182,8 +201,9 @@ def frf_command(
     Console().print(modes_table(result, search))
     if model is not None:
         Console().print(
-            f"two-mass fit: resonance {model.resonance_hz:.2f} Hz (zeta {model.resonance_damping:.4f}), "
-            f"antiresonance {model.antiresonance_hz:.2f} Hz, J_load/J_motor {model.inertia_ratio:.3f}"
+            f"two-mass fit: resonance {model.resonance_hz:.2f} Hz "
+            f"(zeta {model.resonance_damping:.4f}), antiresonance "
+            f"{model.antiresonance_hz:.2f} Hz, J_load/J_motor {model.inertia_ratio:.3f}"
         )
     if json_out is not None:
         write_json(doc, json_out)

@@ -84,9 +84,17 @@ def multisine(
     """A multisine of equal-amplitude lines, repeated over whole periods."""
     from feeddrive.frequency import multisine as design
 
-    sig = design(period_samples, dt, parse_band(band), periods=periods, amplitude=amplitude,
-                 grid=grid.value, phase=phase.value, crest_iterations=crest_iterations,
-                 seed=seed)
+    sig = design(
+        period_samples,
+        dt,
+        parse_band(band),
+        periods=periods,
+        amplitude=amplitude,
+        grid=grid.value,
+        phase=phase.value,
+        crest_iterations=crest_iterations,
+        seed=seed,
+    )
     _written(sig, out)
 
 
@@ -118,6 +126,7 @@ def chirp(
     """A swept sine."""
     from feeddrive.frequency import chirp as design
 
-    sig = design(samples, dt, parse_band(band), periods=periods, amplitude=amplitude,
-                 method=sweep.value)
+    sig = design(
+        samples, dt, parse_band(band), periods=periods, amplitude=amplitude, method=sweep.value
+    )
     _written(sig, out)

@@ -63,6 +63,7 @@ class Distortion:
         Also ``"odd_over_noise"`` and ``"even_over_noise"``: how far the
         distortions stand above the noise at their own lines [dB].
         """
+
         def db(x: NDArray[np.float64]) -> float:
             return float(20 * np.log10(np.median(x)))
 
@@ -80,8 +81,12 @@ class Distortion:
 
 
 def nonlinear_distortion(
-    data: IOData, lines: NDArray[np.int_], *, periods: int | None = None,
-    period: int | None = None, transient: int = 0,
+    data: IOData,
+    lines: NDArray[np.int_],
+    *,
+    periods: int | None = None,
+    period: int | None = None,
+    transient: int = 0,
 ) -> Distortion:
     """Levels of the nonlinear distortions of one periodic experiment.
 

@@ -97,18 +97,30 @@ def frf(
         if not isinstance(data, IOData):
             raise ParameterError(f"method {method!r} takes one record (IOData), not a sequence")
         if data.n_inputs != 1:
-            raise DataError(f"the frequency response takes one input, the record has {data.n_inputs}")
+            raise DataError(
+                f"the frequency response takes one input, the record has {data.n_inputs}"
+            )
         first = data
         u, y = np.asarray(data.u, float), np.asarray(data.y, float)
         if method == "spa":
             kw = spa_frf(
-                u, y, dt=data.dt, lag_window=lag_window if lag_window is not None else segment,
-                n_freq=n_freq, **floor,
+                u,
+                y,
+                dt=data.dt,
+                lag_window=lag_window if lag_window is not None else segment,
+                n_freq=n_freq,
+                **floor,
             )
         else:
             kw = welch_frf(
-                u, y, dt=data.dt, estimator=method, segment=segment, overlap=overlap,
-                window=window, **floor,
+                u,
+                y,
+                dt=data.dt,
+                estimator=method,
+                segment=segment,
+                overlap=overlap,
+                window=window,
+                **floor,
             )
     return FRF(
         **kw,

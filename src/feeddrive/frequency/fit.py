@@ -167,7 +167,13 @@ def fit_discrete(
 # ------------------------------------------------------------------ two-mass
 #: Parameter names of the two-mass model, in the order of ``TwoMassFit.params``.
 TWO_MASS_PARAMS = (
-    "J_motor", "J_load", "stiffness", "coupling_damping", "motor_damping", "load_damping", "delay"
+    "J_motor",
+    "J_load",
+    "stiffness",
+    "coupling_damping",
+    "motor_damping",
+    "load_damping",
+    "delay",
 )
 
 
@@ -281,9 +287,7 @@ class TwoMassFit:
         return float(self.params["J_load"] / self.params["J_motor"])
 
 
-def _two_mass_start(
-    result: FRF, f: NDArray, g: NDArray, output: str
-) -> dict[str, float]:
+def _two_mass_start(result: FRF, f: NDArray, g: NDArray, output: str) -> dict[str, float]:
     band = (float(f.min()), float(f.max()))
     res = [m for m in resonances(result, band=band) if np.isfinite(m.damping)]
     anti = [m for m in antiresonances(result, band=band) if np.isfinite(m.damping)]
@@ -305,9 +309,15 @@ def _two_mass_start(
     jl = j_tot - jm
     k = jl * w_a**2
     c = 2.0 * max(notch.damping, 1e-3) * np.sqrt(k * jl)
-    return {"J_motor": jm, "J_load": jl, "stiffness": k, "coupling_damping": c,
-            "motor_damping": 1e-3 * j_tot * w_a, "load_damping": 1e-3 * j_tot * w_a,
-            "delay": 0.0}
+    return {
+        "J_motor": jm,
+        "J_load": jl,
+        "stiffness": k,
+        "coupling_damping": c,
+        "motor_damping": 1e-3 * j_tot * w_a,
+        "load_damping": 1e-3 * j_tot * w_a,
+        "delay": 0.0,
+    }
 
 
 def fit_two_mass(
@@ -365,8 +375,9 @@ def fit_two_mass(
     def residual(x: NDArray) -> NDArray:
         return _stacked((two_mass_response(f, unpack(x), output) - g) / sigma)
 
-    x0 = np.array([np.log(max(start[n], 1e-300)) for n in positive]
-                  + ([start["delay"]] if fit_delay else []))
+    x0 = np.array(
+        [np.log(max(start[n], 1e-300)) for n in positive] + ([start["delay"]] if fit_delay else [])
+    )
     lo = np.full(x0.size, -np.inf)
     if fit_delay:
         lo[6] = 0.0

@@ -68,8 +68,10 @@ class Mode:
 
     def to_dict(self) -> dict[str, float | str | None]:
         """JSON form (``frequency_hz`` and ``damping`` first; NaN as null)."""
-        return {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
-                for k, v in asdict(self).items()}
+        return {
+            k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+            for k, v in asdict(self).items()
+        }
 
 
 def _local_fit(f: NDArray, g: NDArray, centre: float) -> tuple[float, float]:
@@ -152,6 +154,8 @@ def _pick(
             fn, zeta = _local_fit(f[lo : hi + 1], g[lo : hi + 1], float(f[i]))
             if not np.isfinite(fn):
                 fn, zeta = float(f[i]), _half_power(f, mag, i)
+        if np.isfinite(zeta) and 2.0 * zeta * fn < resolution:
+            continue  # narrower than the estimate's resolution: a spike, not a mode
         sign = 1.0 if kind == "resonance" else -1.0
         modes.append(Mode(fn, zeta, float(f[i]), sign * float(level[i]), kind, method))
     return modes

@@ -63,9 +63,7 @@ def period_length(n: int, *, periods: int | None, period: int | None) -> int:
     if period < 2:
         raise ParameterError(f"period == {period}, must be >= 2 samples")
     if n % period:
-        raise DataError(
-            f"period length {period} samples does not divide the record of {n} samples"
-        )
+        raise DataError(f"period length {period} samples does not divide the record of {n} samples")
     return int(period)
 
 
@@ -108,9 +106,7 @@ def excited_lines(
     return np.flatnonzero(ok)
 
 
-def _period_spectra(
-    x: NDArray[np.float64], period: int, transient: int
-) -> NDArray[np.complex128]:
+def _period_spectra(x: NDArray[np.float64], period: int, transient: int) -> NDArray[np.complex128]:
     """rfft of each steady-state period, shape (P, period // 2 + 1)."""
     frames = x.reshape(-1, period)[transient:]
     return sfft.rfft(frames, axis=1)
@@ -275,6 +271,10 @@ def periodic_frf(
         "method": "periodic",
         "dt": dt,
         "averages": n_periods * n_real,
-        "meta": {"period": n_per, "periods": n_periods, "realizations": n_real,
-                 "transient": transient},
+        "meta": {
+            "period": n_per,
+            "periods": n_periods,
+            "realizations": n_real,
+            "transient": transient,
+        },
     }

@@ -216,7 +216,10 @@ class FRF:
         )
 
     def plot(
-        self, *, model: Any = None, title: str | None = None,
+        self,
+        *,
+        model: Any = None,
+        title: str | None = None,
         band: tuple[float, float] | None = None,
     ) -> Plot:
         """Bode plot of the estimate with its 2-sigma band and coherence.

@@ -63,7 +63,9 @@ def _check_signals(u: NDArray[np.float64], y: NDArray[np.float64]) -> None:
 
 
 def _segment_spectra(
-    block: NDArray[np.float64], win: NDArray[np.float64], win_spec: NDArray[np.complex128],
+    block: NDArray[np.float64],
+    win: NDArray[np.float64],
+    win_spec: NDArray[np.complex128],
     win_lines: NDArray[np.int_],
 ) -> NDArray[np.complex128]:
     """rfft of each segment (a row), its mean removed, windowed.
@@ -80,9 +82,7 @@ def _segment_spectra(
 
 def _power(spec: NDArray[np.complex128]) -> NDArray[np.float64]:
     """Sum over segments of |spec|^2."""
-    return np.einsum("ij,ij->j", spec.real, spec.real) + np.einsum(
-        "ij,ij->j", spec.imag, spec.imag
-    )
+    return np.einsum("ij,ij->j", spec.real, spec.real) + np.einsum("ij,ij->j", spec.imag, spec.imag)
 
 
 def welch_spectra(
@@ -103,8 +103,10 @@ def welch_spectra(
         raise ParameterError(f"overlap == {overlap}, must be in [0, segment) = [0, {segment})")
     step = segment - overlap
     n_seg = (n - segment) // step + 1
-    win = np.asarray(window, float) if isinstance(window, np.ndarray) else sps.get_window(
-        window, segment
+    win = (
+        np.asarray(window, float)
+        if isinstance(window, np.ndarray)
+        else sps.get_window(window, segment)
     )
     if win.shape != (segment,):
         raise ParameterError(f"window has shape {win.shape}, must be ({segment},) samples")

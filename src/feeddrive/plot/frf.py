@@ -13,7 +13,10 @@ __all__ = ["plot_frf"]
 
 
 def plot_frf(
-    result: Any, *, model: Any = None, title: str | None = None,
+    result: Any,
+    *,
+    model: Any = None,
+    title: str | None = None,
     band: tuple[float, float] | None = None,
 ) -> Plot:
     """Magnitude, phase and coherence of a :class:`feeddrive.frequency.FRF`.
@@ -73,12 +76,15 @@ def plot_frf(
         curves["model"] = Curve(fm, mdb, "magnitude")
         curves["model phase"] = Curve(fm, mph, "phase")
     marks: dict[str, float] = {}
-    for kind, modes in (("resonance", result.resonances(band=band)),
-                        ("antiresonance", result.antiresonances(band=band))):
+    for kind, modes in (
+        ("resonance", result.resonances(band=band)),
+        ("antiresonance", result.antiresonances(band=band)),
+    ):
         for i, m in enumerate(modes):
             marks[f"{kind} {i}"] = m.frequency_hz
-            ax_mag.axvline(m.frequency_hz, ls=":" if kind == "resonance" else "--", lw=0.7,
-                           color="k")
+            ax_mag.axvline(
+                m.frequency_hz, ls=":" if kind == "resonance" else "--", lw=0.7, color="k"
+            )
     unit = ""
     if result.input_unit or result.output_unit:
         unit = f" of {result.output_unit or '1'}/{result.input_unit or '1'}"
