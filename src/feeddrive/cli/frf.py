@@ -195,7 +195,7 @@ def frf_command(
     if plot is not None:
         result.plot(model=model, band=search).save(plot)
         typer.echo(f"wrote {plot}", err=True)
-    if is_stdout(json_out):
+    if json_out is not None and is_stdout(json_out):
         write_json(doc, json_out)
         return
     Console().print(modes_table(result, search))

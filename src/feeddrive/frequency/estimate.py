@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
@@ -31,7 +32,7 @@ def frf(
     periods: int | None = None,
     period: int | None = None,
     transient: int = 0,
-    lines: Sequence[int] | None = None,
+    lines: Sequence[int] | NDArray[np.int_] | None = None,
     lag_window: int | None = None,
     n_freq: int = 512,
     power_floor: float | None = None,

@@ -60,12 +60,14 @@ class Excitation:
     @property
     def t(self) -> NDArray[np.float64]:
         """Sample times from 0 [s]."""
-        return self.dt * np.arange(self.u.size)
+        return np.asarray(self.dt * np.arange(self.u.size), dtype=np.float64)
 
     @property
     def frequency_hz(self) -> NDArray[np.float64] | None:
         """Excited frequencies [Hz], or None."""
-        return None if self.lines is None else self.lines / (self.period_samples * self.dt)
+        if self.lines is None:
+            return None
+        return np.asarray(self.lines / (self.period_samples * self.dt), dtype=float)
 
     @property
     def crest_factor(self) -> float:

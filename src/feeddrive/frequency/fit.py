@@ -90,12 +90,12 @@ class DiscreteFit:
     def response(self, frequency_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
         """B/A at ``exp(j 2 pi f dt)``."""
         zi = np.exp(-2j * np.pi * np.asarray(frequency_hz) * self.dt)
-        return np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi)
+        return np.asarray(np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi), complex)
 
     @property
     def poles(self) -> NDArray[np.complex128]:
         """Poles in the z-plane."""
-        return np.roots(self.a)
+        return np.asarray(np.roots(self.a), dtype=complex)
 
 
 def fit_discrete(
@@ -139,12 +139,12 @@ def fit_discrete(
 
     # Levy: B - G (A - 1) = G, weighted; then Sanathanan-Koerner reweighting by 1/|A|
     weight = 1.0 / sigma
-    p = np.zeros(n_par)
+    p: NDArray[np.float64] = np.zeros(n_par)
     for _ in range(max(1, sk_iterations)):
         cols = np.column_stack([-g[:, None] * za, zb]) * weight[:, None]
-        (p, *_) = np.linalg.lstsq(
-            np.vstack([cols.real, cols.imag]), _stacked(g * weight), rcond=None
-        )
+        p = np.linalg.lstsq(np.vstack([cols.real, cols.imag]), _stacked(g * weight), rcond=None)[
+            0
+        ].astype(np.float64)
         a_now = 1.0 + za @ p[:na]
         weight = 1.0 / (sigma * np.abs(a_now))
 

@@ -158,7 +158,7 @@ def periodic_frf(
     periods: int | None = None,
     period: int | None = None,
     transient: int = 0,
-    lines: Sequence[int] | None = None,
+    lines: Sequence[int] | NDArray[np.int_] | None = None,
     power_floor: float = POWER_FLOOR,
     snr_min: float = SNR_MIN,
 ) -> dict:
