@@ -6,6 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import signal as sps
 
 from feeddrive import IOData
@@ -257,3 +259,39 @@ def test_json_csv_and_plot(tmp_path):
     assert {"measured", "coherence", "+2 sigma"} <= set(plot.curves)
     assert plot.curves["measured"].x.size == ok.sum() - (r.frequency_hz[ok] == 0).sum()
     assert "resonance 0" in plot.marks
+
+
+# ------------------------------------------------------------------ properties
+@settings(max_examples=25, deadline=None)
+@given(
+    n=st.integers(64, 3000),
+    gain=st.floats(-100, 100).filter(lambda g: abs(g) > 1e-3),
+    seed=st.integers(0, 1000),
+    method=st.sampled_from(["h1", "h2", "spa"]),
+)
+def test_property_a_pure_gain_is_recovered_on_every_excited_line(n, gain, seed, method):
+    u = np.random.default_rng(seed).standard_normal(n)
+    r = frf(IOData(u, gain * u, dt=DT), method, segment=min(64, n) if method != "spa" else None)
+    ok = r.excited
+    assert ok.sum() >= 0.5 * len(r)  # white noise: flagged lines are exceptions
+    np.testing.assert_allclose(r.response[ok], gain, rtol=1e-8)
+    np.testing.assert_allclose(r.coherence[ok], 1.0, atol=1e-8)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    period=st.integers(8, 400),
+    periods=st.integers(1, 6),
+    delay=st.integers(0, 5),
+    seed=st.integers(0, 1000),
+)
+def test_property_periodic_delay_is_exact(period, periods, delay, seed):
+    """A circular delay of a periodic input: G = exp(-j 2 pi f delay dt) on every line."""
+    one = np.random.default_rng(seed).standard_normal(period)
+    u = np.tile(one, periods)
+    y = np.tile(np.roll(one, delay), periods)
+    r = frf(IOData(u, y, dt=DT), "periodic", periods=periods)
+    ok = r.excited
+    expect = np.exp(-2j * np.pi * r.frequency_hz[ok] * delay * DT)
+    np.testing.assert_allclose(r.response[ok], expect, rtol=1e-8, atol=1e-8)
+    assert len(r) == period // 2 + 1
