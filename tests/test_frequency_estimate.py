@@ -6,6 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import signal as sps
 
 from feeddrive import IOData
@@ -31,14 +33,17 @@ def noisy_record(n: int, *, out_noise: float, in_noise: float = 0.0, seed: int =
 
 def errors(result: FRF, mask: np.ndarray) -> tuple[float, float]:
     ratio = result.response[mask] / truth(result.frequency_hz[mask])
-    return (float(np.max(np.abs(20 * np.log10(np.abs(ratio))))),
-            float(np.max(np.abs(np.degrees(np.angle(ratio))))))
+    return (
+        float(np.max(np.abs(20 * np.log10(np.abs(ratio))))),
+        float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+    )
 
 
 # ------------------------------------------------------------------ Welch
-@pytest.mark.parametrize("segment,overlap,window", [
-    (1024, None, "hann"), (500, 0, "hamming"), (256, 200, ("tukey", 0.3)), (300, 100, "boxcar")
-])
+@pytest.mark.parametrize(
+    "segment,overlap,window",
+    [(1024, None, "hann"), (500, 0, "hamming"), (256, 200, ("tukey", 0.3)), (300, 100, "boxcar")],
+)
 def test_h1_equals_scipy_csd_welch_coherence(segment, overlap, window, monkeypatch):
     monkeypatch.setattr(welch_module, "BLOCK_SAMPLES", 3000)  # many blocks
     data = noisy_record(20_000, out_noise=0.1)
@@ -92,7 +97,10 @@ def test_matches_pyfrf():
     data = noisy_record(1 << 16, out_noise=0.05)
     seg = 1024
     ref = pyfrf.FRF(
-        int(round(1 / DT)), exc=data.u.reshape(-1, seg), resp=data.y.reshape(-1, seg), window="hann",
+        int(round(1 / DT)),
+        exc=data.u.reshape(-1, seg),
+        resp=data.y.reshape(-1, seg),
+        window="hann",
         frf_estimator="H1",
     )
     h = np.asarray(ref.get_FRF(frf_form="accelerance")).ravel()  # accelerance: no conversion
@@ -142,13 +150,13 @@ def test_periodic_exact_on_a_noiseless_linear_system_and_nan_elsewhere():
     r = frf(IOData(ms.u, y, dt=DT), "periodic", periods=6, transient=2)
     assert len(r) == 257
     np.testing.assert_array_equal(np.flatnonzero(r.excited), ms.lines)
-    np.testing.assert_allclose(r.response[ms.lines], truth(r.frequency_hz[ms.lines]),
-                               rtol=1e-9)
+    np.testing.assert_allclose(r.response[ms.lines], truth(r.frequency_hz[ms.lines]), rtol=1e-9)
     assert np.isnan(r.response[~r.excited]).all()
 
 
-def periodic_mc(n_runs: int, *, realizations: int, nonlinear: float, seed: int,
-                fixed_phases: bool = False):
+def periodic_mc(
+    n_runs: int, *, realizations: int, nonlinear: float, seed: int, fixed_phases: bool = False
+):
     """Monte Carlo of the periodic estimate: P = 8 periods, output and input noise.
 
     New random phases for every realization, or one multisine throughout.
@@ -159,8 +167,14 @@ def periodic_mc(n_runs: int, *, realizations: int, nonlinear: float, seed: int,
     for _ in range(n_runs):
         recs = []
         for _ in range(realizations):
-            ms = multisine(n, DT, (5, 400), periods=periods + 1, phase="random",
-                           seed=1 if fixed_phases else int(rng.integers(1 << 31)))
+            ms = multisine(
+                n,
+                DT,
+                (5, 400),
+                periods=periods + 1,
+                phase="random",
+                seed=1 if fixed_phases else int(rng.integers(1 << 31)),
+            )
             x = sps.lfilter(B, A, ms.u)
             y = x + nonlinear * x**3 + 0.05 * rng.standard_normal(x.size)
             u = ms.u + 0.01 * rng.standard_normal(x.size)
@@ -226,8 +240,16 @@ def test_json_csv_and_plot(tmp_path):
     data = noisy_record(1 << 14, out_noise=0.05)
     r = frf(data, "h1", segment=512)
     doc = json.loads(r.to_json(tmp_path / "r.json"))
-    assert list(doc)[:8] == ["method", "frequency_hz", "real", "imag", "coherence", "std",
-                             "resonances", "antiresonances"]
+    assert list(doc)[:8] == [
+        "method",
+        "frequency_hz",
+        "real",
+        "imag",
+        "coherence",
+        "std",
+        "resonances",
+        "antiresonances",
+    ]
     assert doc["resonances"] and set(doc["resonances"][0]) >= {"frequency_hz", "damping"}
     back = FRF.from_csv(r.to_csv(tmp_path / "r.csv"))
     ok = r.excited
@@ -237,3 +259,39 @@ def test_json_csv_and_plot(tmp_path):
     assert {"measured", "coherence", "+2 sigma"} <= set(plot.curves)
     assert plot.curves["measured"].x.size == ok.sum() - (r.frequency_hz[ok] == 0).sum()
     assert "resonance 0" in plot.marks
+
+
+# ------------------------------------------------------------------ properties
+@settings(max_examples=25, deadline=None)
+@given(
+    n=st.integers(64, 3000),
+    gain=st.floats(-100, 100).filter(lambda g: abs(g) > 1e-3),
+    seed=st.integers(0, 1000),
+    method=st.sampled_from(["h1", "h2", "spa"]),
+)
+def test_property_a_pure_gain_is_recovered_on_every_excited_line(n, gain, seed, method):
+    u = np.random.default_rng(seed).standard_normal(n)
+    r = frf(IOData(u, gain * u, dt=DT), method, segment=min(64, n) if method != "spa" else None)
+    ok = r.excited
+    assert ok.sum() >= 0.5 * len(r)  # white noise: flagged lines are exceptions
+    np.testing.assert_allclose(r.response[ok], gain, rtol=1e-8)
+    np.testing.assert_allclose(r.coherence[ok], 1.0, atol=1e-8)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    period=st.integers(8, 400),
+    periods=st.integers(1, 6),
+    delay=st.integers(0, 5),
+    seed=st.integers(0, 1000),
+)
+def test_property_periodic_delay_is_exact(period, periods, delay, seed):
+    """A circular delay of a periodic input: G = exp(-j 2 pi f delay dt) on every line."""
+    one = np.random.default_rng(seed).standard_normal(period)
+    u = np.tile(one, periods)
+    y = np.tile(np.roll(one, delay), periods)
+    r = frf(IOData(u, y, dt=DT), "periodic", periods=periods)
+    ok = r.excited
+    expect = np.exp(-2j * np.pi * r.frequency_hz[ok] * delay * DT)
+    np.testing.assert_allclose(r.response[ok], expect, rtol=1e-8, atol=1e-8)
+    assert len(r) == period // 2 + 1

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
@@ -31,7 +32,7 @@ def frf(
     periods: int | None = None,
     period: int | None = None,
     transient: int = 0,
-    lines: Sequence[int] | None = None,
+    lines: Sequence[int] | NDArray[np.int_] | None = None,
     lag_window: int | None = None,
     n_freq: int = 512,
     power_floor: float | None = None,
@@ -97,18 +98,30 @@ def frf(
         if not isinstance(data, IOData):
             raise ParameterError(f"method {method!r} takes one record (IOData), not a sequence")
         if data.n_inputs != 1:
-            raise DataError(f"the frequency response takes one input, the record has {data.n_inputs}")
+            raise DataError(
+                f"the frequency response takes one input, the record has {data.n_inputs}"
+            )
         first = data
         u, y = np.asarray(data.u, float), np.asarray(data.y, float)
         if method == "spa":
             kw = spa_frf(
-                u, y, dt=data.dt, lag_window=lag_window if lag_window is not None else segment,
-                n_freq=n_freq, **floor,
+                u,
+                y,
+                dt=data.dt,
+                lag_window=lag_window if lag_window is not None else segment,
+                n_freq=n_freq,
+                **floor,
             )
         else:
             kw = welch_frf(
-                u, y, dt=data.dt, estimator=method, segment=segment, overlap=overlap,
-                window=window, **floor,
+                u,
+                y,
+                dt=data.dt,
+                estimator=method,
+                segment=segment,
+                overlap=overlap,
+                window=window,
+                **floor,
             )
     return FRF(
         **kw,

@@ -90,12 +90,12 @@ class DiscreteFit:
     def response(self, frequency_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
         """B/A at ``exp(j 2 pi f dt)``."""
         zi = np.exp(-2j * np.pi * np.asarray(frequency_hz) * self.dt)
-        return np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi)
+        return np.asarray(np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi), complex)
 
     @property
     def poles(self) -> NDArray[np.complex128]:
         """Poles in the z-plane."""
-        return np.roots(self.a)
+        return np.asarray(np.roots(self.a), dtype=complex)
 
 
 def fit_discrete(
@@ -139,12 +139,12 @@ def fit_discrete(
 
     # Levy: B - G (A - 1) = G, weighted; then Sanathanan-Koerner reweighting by 1/|A|
     weight = 1.0 / sigma
-    p = np.zeros(n_par)
+    p: NDArray[np.float64] = np.zeros(n_par)
     for _ in range(max(1, sk_iterations)):
         cols = np.column_stack([-g[:, None] * za, zb]) * weight[:, None]
-        (p, *_) = np.linalg.lstsq(
-            np.vstack([cols.real, cols.imag]), _stacked(g * weight), rcond=None
-        )
+        p = np.linalg.lstsq(np.vstack([cols.real, cols.imag]), _stacked(g * weight), rcond=None)[
+            0
+        ].astype(np.float64)
         a_now = 1.0 + za @ p[:na]
         weight = 1.0 / (sigma * np.abs(a_now))
 
@@ -167,7 +167,13 @@ def fit_discrete(
 # ------------------------------------------------------------------ two-mass
 #: Parameter names of the two-mass model, in the order of ``TwoMassFit.params``.
 TWO_MASS_PARAMS = (
-    "J_motor", "J_load", "stiffness", "coupling_damping", "motor_damping", "load_damping", "delay"
+    "J_motor",
+    "J_load",
+    "stiffness",
+    "coupling_damping",
+    "motor_damping",
+    "load_damping",
+    "delay",
 )
 
 
@@ -281,9 +287,7 @@ class TwoMassFit:
         return float(self.params["J_load"] / self.params["J_motor"])
 
 
-def _two_mass_start(
-    result: FRF, f: NDArray, g: NDArray, output: str
-) -> dict[str, float]:
+def _two_mass_start(result: FRF, f: NDArray, g: NDArray, output: str) -> dict[str, float]:
     band = (float(f.min()), float(f.max()))
     res = [m for m in resonances(result, band=band) if np.isfinite(m.damping)]
     anti = [m for m in antiresonances(result, band=band) if np.isfinite(m.damping)]
@@ -305,9 +309,15 @@ def _two_mass_start(
     jl = j_tot - jm
     k = jl * w_a**2
     c = 2.0 * max(notch.damping, 1e-3) * np.sqrt(k * jl)
-    return {"J_motor": jm, "J_load": jl, "stiffness": k, "coupling_damping": c,
-            "motor_damping": 1e-3 * j_tot * w_a, "load_damping": 1e-3 * j_tot * w_a,
-            "delay": 0.0}
+    return {
+        "J_motor": jm,
+        "J_load": jl,
+        "stiffness": k,
+        "coupling_damping": c,
+        "motor_damping": 1e-3 * j_tot * w_a,
+        "load_damping": 1e-3 * j_tot * w_a,
+        "delay": 0.0,
+    }
 
 
 def fit_two_mass(
@@ -365,8 +375,9 @@ def fit_two_mass(
     def residual(x: NDArray) -> NDArray:
         return _stacked((two_mass_response(f, unpack(x), output) - g) / sigma)
 
-    x0 = np.array([np.log(max(start[n], 1e-300)) for n in positive]
-                  + ([start["delay"]] if fit_delay else []))
+    x0 = np.array(
+        [np.log(max(start[n], 1e-300)) for n in positive] + ([start["delay"]] if fit_delay else [])
+    )
     lo = np.full(x0.size, -np.inf)
     if fit_delay:
         lo[6] = 0.0
