@@ -156,8 +156,8 @@ def check_reference_range(sig: signals.Signal, t_end: float, v_ref: float) -> fl
     """The largest |V_rv| the signal reaches in [0, t_end] [V]; an error beyond ``v_ref``."""
     import numpy as np
 
-    inside = sig.t[(sig.t >= 0.0) & (sig.t <= t_end)]
-    peak = float(np.max(np.abs(np.concatenate((sig.v[np.isin(sig.t, inside)], sig([0.0, t_end]))))))
+    inside = (sig.t >= 0.0) & (sig.t <= t_end)  # linear in between: the extremes are here
+    peak = float(np.max(np.abs(np.concatenate((sig.v[inside], sig(np.array([0.0, t_end])))))))
     if peak > v_ref:
         raise ParameterError(
             f"the velocity reference reaches {peak:g} V, beyond the drive's reference range "
@@ -287,7 +287,7 @@ def simulate(
     sig = build_signal(signal.value, amplitude, start, width, seed,
                        dt if bit_time is None else bit_time, f0, f1, t_end)
     if input is Input.vrv and not allow_saturation:
-        check_reference_range(sig, t_end, drive.params.v_ref)
+        check_reference_range(sig, dt * (samples - 1), drive.params.v_ref)
     columns = None if all_columns else _contract_columns()
     keep = noise_snr is not None or plot is not None
     estimate_size(samples, dt, columns, out, keep)
