@@ -69,7 +69,7 @@ def test_a_csv_larger_than_memory_is_refused_with_the_figure(tmp_path, monkeypat
     res = run(*args, "--out", str(tmp_path / "big.csv"))
     assert res.exit_code == 1 and isinstance(res.exception, ParameterError)
     message = str(res.exception)
-    assert "16 GB as a record in memory" in message and "18 GB as CSV" in message
+    assert "16 GB as a record in memory" in message and "14.4 GB as CSV" in message
     assert "10 MB of free memory" in message and ".parquet" in message
     assert not (tmp_path / "big.csv").exists()
     res = run(*args, "--noise-snr", "30", "--out", str(tmp_path / "big.parquet"))

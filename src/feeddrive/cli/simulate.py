@@ -27,9 +27,9 @@ DEFAULT_LINE_PHASE = 0.0
 #: bytes per row of a whole record in memory: 11 float64 columns and the
 #: simulator's output array beside them
 RECORD_ROW_BYTES = 20 * 8
-#: bytes per value of a CSV file (pyarrow's shortest round-trip text; measured on
-#: the paper preset: 17-20)
-CSV_VALUE_BYTES = 20
+#: bytes per value of a CSV file (pyarrow's shortest round-trip text; measured:
+#: 14.2 on 1e7 samples of the paper preset's step, 19.6 on random normals)
+CSV_VALUE_BYTES = 16
 #: a run this long gets its size estimate printed first [samples]
 LONG_RUN = 1_000_000
 
