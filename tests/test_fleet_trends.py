@@ -13,9 +13,9 @@ import pytest
 import sqlalchemy as sa
 from typer.testing import CliRunner
 
-from feeddrive.cli import fleet as cli_fleet
 from feeddrive.cli._app import app
 from feeddrive.exceptions import ParameterError
+from feeddrive.fleet import store as fleet_store
 from feeddrive.fleet.runner import identify_records
 from feeddrive.fleet.store import Store
 from feeddrive.fleet.trends import Detector, detect, load_truth, score, trends_of
@@ -189,7 +189,7 @@ def test_the_page_and_the_messages_hide_the_store_password(tmp_path, monkeypatch
             self.engine.url = sa.make_url(url)
 
     Store(tmp_path / "s.sqlite").add([_stored_row(d, 45.0) for d in range(20)])
-    monkeypatch.setattr(cli_fleet, "Store", Elsewhere)
+    monkeypatch.setattr(fleet_store, "Store", Elsewhere)  # the CLI imports it when run
     result = CliRunner().invoke(app, ["fleet", "trends", "--store", url, "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
     html = (tmp_path / "trends.html").read_text()
