@@ -263,3 +263,67 @@ def test_a_record_without_the_named_columns_is_one_line(
         "v_p",
     )
     assert code == 1 and len(err) == 1 and "no column 'vrv'" in err[0], err
+
+
+TINY = ["--signals", "step", "--amplitudes", "0.5:2:2", "--line-phases", "2"]
+
+
+def test_a_drive_file_is_the_drive_simulated(result: Path, tmp_path: Path) -> None:
+    shown = CliRunner().invoke(app, ["drive", "show", "--preset", "paper"])
+    assert shown.exit_code == 0, shown.output
+    paper = tmp_path / "paper.toml"
+    paper.write_text(shown.stdout, encoding="utf-8")
+    preset = _run(str(result), *TINY)
+    from_file = _run(str(result), *TINY, "--drive", str(paper))
+    assert len(preset["cells"]) == 1 * 2 * 2
+    assert from_file["cells"] == preset["cells"]
+    assert from_file["envelope"] == preset["envelope"]
+    # the file is read, not ignored: three times the slide friction changes every cell's fit
+    heavy = tmp_path / "heavy.toml"
+    text = shown.stdout.replace("\nFc = 368.67 ", "\nFc = 1106.01").replace(
+        "\nFs = 368.67 ", "\nFs = 1106.01"
+    )
+    assert text != shown.stdout
+    heavy.write_text(text, encoding="utf-8")
+    changed = _run(str(result), *TINY, "--drive", str(heavy))
+    assert len(changed["cells"]) == len(preset["cells"])
+    for a, b in zip(changed["cells"], preset["cells"], strict=True):
+        assert [a[k] for k in ("signal", "amplitude", "line_phase")] == [
+            b[k] for k in ("signal", "amplitude", "line_phase")
+        ]
+        assert a["fit"] != pytest.approx(b["fit"], abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('preset = "paper"\n[params]\nKt_typo = 0.5\n', "Kt_typo"),
+        ("preset = \n", "not valid TOML"),
+    ],
+)
+def test_a_bad_drive_file_is_one_line_and_exit_1(
+    result: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture,
+    text: str,
+    message: str,
+) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text, encoding="utf-8")
+    code, err = _main(monkeypatch, capsys, str(result), *TINY, "--drive", str(bad))
+    assert code == 1
+    assert len(err) == 1 and err[0].startswith("feeddrive: error: ") and message in err[0], err
+    assert str(bad) in err[0]
+
+
+def test_drive_and_records_are_exclusive(
+    result: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    shown = CliRunner().invoke(app, ["drive", "show", "--preset", "paper"])
+    (tmp_path / "paper.toml").write_text(shown.stdout, encoding="utf-8")
+    records = ["--records", str(tmp_path / "*.csv"), "--input-col", "vrv", "--output-col", "v_p"]
+    code, err = _main(
+        monkeypatch, capsys, str(result), "--drive", str(tmp_path / "paper.toml"), *records
+    )
+    assert code == 1 and len(err) == 1 and "give one" in err[0], err

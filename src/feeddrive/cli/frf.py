@@ -4,20 +4,17 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
 
-from feeddrive import io as fio
-from feeddrive.data import IOData
 from feeddrive.exceptions import DataError
 
 from ._app import app
 from .report import is_stdout, write_json
+
+if TYPE_CHECKING:
+    from rich.table import Table
 
 
 class Method(StrEnum):
@@ -41,6 +38,9 @@ class Measured(StrEnum):
 
 def modes_table(result: Any, band: tuple[float, float] | None) -> Table:
     """Resonances and antiresonances (in ``band`` [Hz]) as a rich table."""
+    from rich.markup import escape
+    from rich.table import Table
+
     table = Table(title=escape(f"{result!r}"))
     for name in ("kind", "frequency [Hz]", "damping", "|G| [dB]"):
         table.add_column(name, justify="right")
@@ -82,16 +82,17 @@ def frf_command(
     ] = Method.h1,
     segment: Annotated[
         int | None,
-        typer.Option("--segment", help="Welch segment, or spa lag window, in samples."),
+        typer.Option("--segment", help="Welch segment, or spa lag window [samples]."),
     ] = None,
     overlap: Annotated[
-        int | None, typer.Option("--overlap", help="Welch overlap in samples (default half).")
+        int | None,
+        typer.Option("--overlap", help="Welch overlap [samples] (default: half a segment)."),
     ] = None,
     periods: Annotated[
-        int | None, typer.Option("--periods", help="periodic: number of periods in the record.")
+        int | None, typer.Option("--periods", help="periodic: periods in the record [periods].")
     ] = None,
     transient: Annotated[
-        int, typer.Option("--transient", help="periodic: leading periods to drop.")
+        int, typer.Option("--transient", help="periodic: leading periods to drop [periods].")
     ] = 0,
     reference: Annotated[
         str | None,
@@ -104,11 +105,11 @@ def frf_command(
     ] = None,
     dt: Annotated[
         float | None,
-        typer.Option("--dt", help="Sampling interval in s (default: the time column)."),
+        typer.Option("--dt", help="Sampling interval [s] (default: from the time column)."),
     ] = None,
     band: Annotated[
         str | None,
-        typer.Option("--band", help="Search modes and fit only between low:high Hz."),
+        typer.Option("--band", help="Search modes and fit only in low:high [Hz]."),
     ] = None,
     fit: Annotated[
         Fit, typer.Option("--fit", help="Also fit a continuous two-mass model (JSON 'fit').")
@@ -126,7 +127,24 @@ def frf_command(
         Path | None, typer.Option("--plot", help="Bode plot with coherence (PNG, SVG, PDF).")
     ] = None,
 ) -> None:
-    """Estimate the frequency response output/input with its coherence; pick its modes."""
+    """Estimate the frequency response output/input with its coherence; pick its modes.
+
+    A periodic test: design a multisine, play it on the axis, log its input u
+    and output y as test.csv, then estimate the response over whole periods.
+
+    Example:
+
+    \b
+      feeddrive signal multisine --band 1:200 --period-samples 1000 \\
+        --periods 4 --dt 0.001 --out ms.csv
+      feeddrive frf test.csv --input u --output y --method periodic \\
+        --periods 4 --transient 1 --fit two-mass --json frf.json
+    """
+    import numpy as np
+    from rich.console import Console
+
+    from feeddrive import io as fio
+    from feeddrive.data import IOData
     from feeddrive.frequency import excited_lines, fit_two_mass, frf, nonlinear_distortion
 
     if method is not Method.periodic and (periods is not None or reference is not None):

@@ -4,19 +4,22 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from feeddrive.exceptions import ParameterError
 
-from ._app import app
+from ._app import HELP_SETTINGS, app
+
+if TYPE_CHECKING:
+    from feeddrive.frequency import Excitation
 
 signal_app = typer.Typer(
+    name="signal",
     help="Design excitation signals (multisine, PRBS, chirp) and write them as t,u CSV.",
     no_args_is_help=True,
-    pretty_exceptions_show_locals=False,
-    pretty_exceptions_enable=False,
+    **HELP_SETTINGS,
 )
 app.add_typer(signal_app, name="signal")
 
@@ -49,7 +52,7 @@ def parse_band(text: str) -> tuple[float, float]:
     return band
 
 
-def _written(sig, out: Path) -> None:  # type: ignore[no-untyped-def]
+def _written(sig: Excitation, out: Path) -> None:
     sig.to_csv(out)
     typer.echo(
         f"wrote {out}: {sig.u.size} samples ({sig.periods} x {sig.period_samples}), "
@@ -59,15 +62,19 @@ def _written(sig, out: Path) -> None:  # type: ignore[no-untyped-def]
 
 
 Out = Annotated[Path, typer.Option("--out", help="CSV file to write (columns t, u).")]
-Dt = Annotated[float, typer.Option("--dt", help="Sampling interval in s.")]
-Amplitude = Annotated[float, typer.Option("--amplitude", help="Peak value (input unit).")]
-Periods = Annotated[int, typer.Option("--periods", help="Number of periods.")]
+Dt = Annotated[float, typer.Option("--dt", help="Sampling interval [s].")]
+Amplitude = Annotated[
+    float, typer.Option("--amplitude", help="Peak value [V or N] (the input's unit).")
+]
+Periods = Annotated[int, typer.Option("--periods", help="Periods to write [periods].")]
 
 
 @signal_app.command()
 def multisine(
-    band: Annotated[str, typer.Option("--band", help="Excited band low:high in Hz.")],
-    period_samples: Annotated[int, typer.Option("--period-samples", help="Samples per period.")],
+    band: Annotated[str, typer.Option("--band", help="Excited band low:high [Hz].")],
+    period_samples: Annotated[
+        int, typer.Option("--period-samples", help="Samples per period [samples].")
+    ],
     dt: Dt,
     out: Out,
     periods: Periods = 1,
@@ -77,11 +84,18 @@ def multisine(
         Phase, typer.Option("--phase", help="schroeder or random phases.")
     ] = Phase.schroeder,
     crest_iterations: Annotated[
-        int, typer.Option("--crest-iterations", help="Crest-factor minimisation iterations.")
+        int, typer.Option("--crest-iterations", help="Crest-factor minimisation iterations [-].")
     ] = 0,
     seed: Annotated[int | None, typer.Option("--seed", help="Seed of random phases/grid.")] = None,
 ) -> None:
-    """A multisine of equal-amplitude lines, repeated over whole periods."""
+    """A multisine of equal-amplitude lines, repeated over whole periods.
+
+    Example:
+
+    \b
+      feeddrive signal multisine --band 1:200 --period-samples 1000 \\
+        --periods 4 --dt 0.001 --grid odd-random --seed 1 --out ms.csv
+    """
     from feeddrive.frequency import multisine as design
 
     sig = design(
@@ -100,14 +114,23 @@ def multisine(
 
 @signal_app.command()
 def prbs(
-    bits: Annotated[int, typer.Option("--bits", help="Shift-register length n: 2^n - 1 bits.")],
+    bits: Annotated[
+        int, typer.Option("--bits", help="Shift-register length n [bits]: 2^n - 1 bits.")
+    ],
     dt: Dt,
     out: Out,
-    clock: Annotated[int, typer.Option("--clock", help="Samples per bit.")] = 1,
+    clock: Annotated[int, typer.Option("--clock", help="Samples per bit [samples].")] = 1,
     periods: Periods = 1,
     amplitude: Amplitude = 1.0,
 ) -> None:
-    """A maximum-length binary sequence (levels +/- amplitude)."""
+    """A maximum-length binary sequence (levels +/- amplitude).
+
+    Example:
+
+    \b
+      feeddrive signal prbs --bits 10 --clock 2 --periods 3 --dt 0.004 \\
+        --amplitude 0.5 --out prbs.csv
+    """
     from feeddrive.frequency import prbs as design
 
     _written(design(bits, dt, clock=clock, periods=periods, amplitude=amplitude), out)
@@ -115,15 +138,22 @@ def prbs(
 
 @signal_app.command()
 def chirp(
-    band: Annotated[str, typer.Option("--band", help="Start:end frequency in Hz.")],
-    samples: Annotated[int, typer.Option("--samples", help="Samples per sweep.")],
+    band: Annotated[str, typer.Option("--band", help="Start:end frequency [Hz].")],
+    samples: Annotated[int, typer.Option("--samples", help="Samples per sweep [samples].")],
     dt: Dt,
     out: Out,
     periods: Periods = 1,
     amplitude: Amplitude = 1.0,
     sweep: Annotated[Sweep, typer.Option("--sweep", help="linear or logarithmic.")] = Sweep.linear,
 ) -> None:
-    """A swept sine."""
+    """A swept sine, repeated over whole periods.
+
+    Example:
+
+    \b
+      feeddrive signal chirp --band 1:100 --samples 5000 --dt 0.001 \\
+        --sweep logarithmic --out chirp.csv
+    """
     from feeddrive.frequency import chirp as design
 
     sig = design(

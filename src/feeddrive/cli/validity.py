@@ -5,18 +5,22 @@ from __future__ import annotations
 import math
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from feeddrive.exceptions import DataError, ParameterError
 
 from ._app import app
+from .drive import chosen_drive, drive_option
 from .report import is_stdout, output_folder, write_json
+
+if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from feeddrive.sim import FeedDrive
 
 
 class Preset(StrEnum):
@@ -57,6 +61,14 @@ def parse_amplitudes(text: str) -> list[float]:
 
 
 def _progress(err: Console) -> Progress:
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -110,6 +122,8 @@ def _model(result: Any, order: int | None) -> Any:
 def _records_cells(
     model: Any, pattern: str, input_col: str | None, output_col: str | None, err: Console
 ) -> tuple[list[dict[str, Any]], Any]:
+    from rich.markup import escape
+
     from feeddrive import io
     from feeddrive.fleet.runner import find_records
     from feeddrive.validate import validate_records
@@ -135,6 +149,9 @@ def _records_cells(
 
 
 def _envelope_table(env: Any, unit: str) -> Table:
+    from rich.markup import escape
+    from rich.table import Table
+
     table = Table(
         title=f"Envelope: amplitudes where the model holds (RMS ratio <= "
         f"{float(env.max_rms.iloc[0]):g}, median over line phase)"
@@ -156,6 +173,7 @@ def _envelope_table(env: Any, unit: str) -> Table:
 def validity(
     result: Annotated[Path, typer.Argument(help="Result JSON of 'feeddrive identify --json'.")],
     preset: Annotated[Preset, typer.Option("--preset", help="Simulated drive.")] = Preset.paper,
+    drive_file: Annotated[Path | None, drive_option()] = None,
     input: Annotated[
         Input | None,
         typer.Option(
@@ -168,28 +186,35 @@ def validity(
         str | None, typer.Option("--output", help="Compared output column (default v_p / x_p).")
     ] = None,
     order: Annotated[
-        int | None, typer.Option("--order", help="Model order (default: the recommended).")
+        int | None, typer.Option("--order", help="Model order m [-] (default: the recommended).")
     ] = None,
     signals: Annotated[
         str, typer.Option("--signals", help="Comma-separated: step,rect,tri,prbs,chirp,sine.")
     ] = "step,rect,tri,prbs,chirp,sine",
     amplitudes: Annotated[
         str | None,
-        typer.Option("--amplitudes", help="A0:A1:N, N log-spaced peaks in the input's unit."),
+        typer.Option(
+            "--amplitudes",
+            help="A0:A1:N, N log-spaced peaks [V or N] (the input's unit).",
+        ),
     ] = None,
     line_phases: Annotated[
-        int, typer.Option("--line-phases", help="Line phases at the test start, over one period.")
+        int,
+        typer.Option("--line-phases", help="Line phases at the test start, over one period [-]."),
     ] = 12,
     dt: Annotated[
         float | None,
-        typer.Option("--dt", help="Simulation sampling interval \\[s] (must be the result's)."),
+        typer.Option("--dt", help="Simulation sampling interval [s] (must be the result's)."),
     ] = None,
     samples: Annotated[
         int | None,
-        typer.Option("--samples", help="Samples per run (default: the result's record, or 100)."),
+        typer.Option(
+            "--samples", help="Samples per run [samples] (default: the result's record, or 100)."
+        ),
     ] = None,
     max_rms: Annotated[
-        float, typer.Option("--max-rms", help="The model holds at RMS error <= this x RMS signal.")
+        float,
+        typer.Option("--max-rms", help="The model holds at RMS error <= this x RMS signal [-]."),
     ] = 0.2,
     cross: Annotated[
         bool, typer.Option("--cross", help="Also rank identification experiments (cross-validity).")
@@ -200,7 +225,8 @@ def validity(
     input_col: Annotated[str | None, typer.Option("--input-col", help="Records' input.")] = None,
     output_col: Annotated[str | None, typer.Option("--output-col", help="Records' output.")] = None,
     workers: Annotated[
-        int | None, typer.Option("--workers", help="Run on a LocalCluster of N processes.")
+        int | None,
+        typer.Option("--workers", help="Run on a LocalCluster of N processes [processes]."),
     ] = None,
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Run on the Dask scheduler at ADDR.")
@@ -210,7 +236,23 @@ def validity(
     ] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for the page.")] = None,
 ) -> None:
-    """Judge a model over input types, sizes and line phases (or over recorded tests)."""
+    """Judge a model over input types, sizes and line phases (or over recorded tests).
+
+    The model of RESULT and the drive (--drive, else --preset) run the same
+    tests; a test holds when the RMS error is at most --max-rms times the RMS
+    of the drive's output.
+
+    Example:
+
+    \b
+      feeddrive validity result.json --signals step,prbs \\
+        --amplitudes 0.1:10:8 --line-phases 6 --json validity.json
+      feeddrive validity result.json --drive mydrive.toml --out validity
+      feeddrive validity result.json --records "tests/*.csv" \\
+        --input-col vrv --output-col v_p
+    """
+    from rich.console import Console
+
     from feeddrive.report.result import load_result
 
     if line_phases < 1:
@@ -222,6 +264,8 @@ def validity(
     err = Console(stderr=True)
     doc: dict[str, Any] = {"order": model.order, "dt": model.dt}
     if records is not None:
+        if drive_file is not None:
+            raise ParameterError("--drive simulates; --records compares recorded tests: give one")
         cells, frame = _records_cells(model, records, input_col, output_col, err)
         doc |= {"input": input_col, "output": output_col, "cells": cells, "envelope": {}}
         amap = None
@@ -229,6 +273,7 @@ def validity(
         amap, cross_result, doc = _simulate(
             loaded,
             model,
+            chosen_drive(drive_file, preset=preset.value),
             doc,
             err,
             input=input,
@@ -288,6 +333,7 @@ def validity(
 def _simulate(
     loaded: Any,
     model: Any,
+    drive: FeedDrive,
     doc: dict[str, Any],
     err: Console,
     *,
@@ -305,7 +351,6 @@ def _simulate(
 ) -> tuple[Any, Any, dict[str, Any]]:
     import numpy as np
 
-    from feeddrive.sim import FeedDrive
     from feeddrive.validate import accuracy_map, cross_validity
     from feeddrive.validate.accuracy import INPUTS, check_output, check_signals
 
@@ -322,7 +367,6 @@ def _simulate(
             f"simulation's dt == {dt} s"
         )
     n = samples if samples is not None else _samples(loaded) or 100
-    drive = FeedDrive.paper()
     client, cluster = _client(workers, scheduler)
     try:
         with _progress(err) as bar:
