@@ -16,26 +16,15 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
 
+from shared import best_wall_cpu
 from threadpoolctl import threadpool_limits
 from typer.testing import CliRunner
 
 from feeddrive import signals
 from feeddrive.cli import app
 from feeddrive.sim import FeedDrive
-
-
-def best(fn, repeat: int) -> tuple[float, float]:
-    """Best wall time and best CPU time of ``repeat`` calls [s]."""
-    walls, cpus = [], []
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        walls.append(time.perf_counter() - t0)
-        cpus.append(time.process_time() - c0)
-    return min(walls), min(cpus)
 
 
 def main() -> None:
@@ -60,9 +49,11 @@ def main() -> None:
             drive.simulate(vrv=signals.step(1.0), dt=args.dt, samples=samples)
 
         cli("csv")  # compile, warm the caches
-        rows = {"FeedDrive.simulate (baseline)": best(library, args.repeat)}
+        rows = {"FeedDrive.simulate (baseline)": best_wall_cpu(library, args.repeat)}
         for suffix in ("csv", "parquet"):
-            rows[f"feeddrive simulate -> .{suffix}"] = best(lambda s=suffix: cli(s), args.repeat)
+            rows[f"feeddrive simulate -> .{suffix}"] = best_wall_cpu(
+                lambda s=suffix: cli(s), args.repeat
+            )
     base = rows["FeedDrive.simulate (baseline)"]
     print(f"{args.seconds:g} s of drive time at dt = {args.dt:g} s ({samples} samples)")
     head = ("run", "wall s", "x real", "CPU s", "x real", "CPU / baseline")

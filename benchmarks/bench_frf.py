@@ -18,12 +18,12 @@ Measured (best of ``--repeat``), with the peak of memory allocated during the ca
 from __future__ import annotations
 
 import argparse
-import time
 import tracemalloc
 from collections.abc import Callable
 
 import numpy as np
 from scipy import signal as sps
+from shared import best_wall_cpu
 from threadpoolctl import threadpool_limits
 
 from feeddrive import IOData
@@ -33,22 +33,13 @@ SEGMENT = 8192
 
 
 def measure(fn: Callable[[], object], repeat: int) -> tuple[float, float, float]:
-    """Best wall time and CPU time [s] of ``repeat`` calls, peak allocation of one [MB].
-
-    The CPU time of the process is shown beside the wall time because the
-    machine may be shared: wall time then includes waiting for a core.
-    """
-    walls, cpus = [], []
-    for _ in range(repeat):
-        t, c = time.perf_counter(), time.process_time()
-        fn()
-        walls.append(time.perf_counter() - t)
-        cpus.append(time.process_time() - c)
+    """Best wall time and CPU time [s] of ``repeat`` calls, peak allocation of one [MB]."""
+    wall, cpu = best_wall_cpu(fn, repeat)
     tracemalloc.start()
     fn()
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return min(walls), min(cpus), peak / 1e6
+    return wall, cpu, peak / 1e6
 
 
 def make_data(n: int) -> IOData:

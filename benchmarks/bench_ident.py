@@ -21,38 +21,16 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import lfilter
+from shared import best_of, drive_like_data
 from threadpoolctl import threadpool_limits
 
 from feeddrive import IOData, RecursiveLeastSquares, order_scan
 
 ORDERS = range(1, 11)
-
-
-def best_of(fn: Callable[[], object], repeat: int) -> float:
-    """Shortest wall time of ``repeat`` calls [s]."""
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
-
-
-def make_data(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A fourth-order drive-like system under white noise, with 1 % output noise."""
-    rng = np.random.default_rng(0)
-    a = np.real(np.poly([0.94, 0.79, 0.397 + 0.880j, 0.397 - 0.880j]))
-    b = np.array([0.0, 0.02, 0.05, -0.03, 0.01])
-    u = rng.standard_normal(n)
-    y = lfilter(b, a, u)
-    return u, y + 0.01 * np.std(y) * rng.standard_normal(n)
 
 
 def feeddrive_scan(data: IOData) -> None:
@@ -101,7 +79,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--skip-libraries", action="store_true", help="no sysidentpy/statsmodels")
     args = parser.parse_args()
-    u, y = make_data(args.samples)
+    u, y = drive_like_data(args.samples)
     data = IOData(u=u, y=y, dt=0.004)
     times: dict[str, float] = {}
     with (

@@ -17,6 +17,7 @@ import argparse
 import time
 
 import numpy as np
+from shared import best_of
 from threadpoolctl import threadpool_limits
 
 from feeddrive import signals
@@ -24,15 +25,6 @@ from feeddrive.sim import FeedDrive
 from feeddrive.sim.reference import reference_simulate
 
 DT, SAMPLES = 0.004, 251  # 1 s
-
-
-def best_time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -54,7 +46,7 @@ def main() -> None:
         scale = np.max(np.abs(truth["x_p"]))
         rec = drive.simulate(**kw, dt=DT, samples=SAMPLES)
         k_err = np.max(np.abs(rec["x_p"] - truth["x_p"])) / scale
-        k_time = best_time(lambda kw=kw: drive.simulate(**kw, dt=DT, samples=SAMPLES), args.repeat)
+        k_time = best_of(lambda kw=kw: drive.simulate(**kw, dt=DT, samples=SAMPLES), args.repeat)
         chosen = None  # the fastest solve_ivp setting at least as accurate as the kernel
         for max_step in (1e-4, 2e-5):
             for rtol in (1e-5, 1e-6, 1e-7, 1e-8, 1e-9):

@@ -19,12 +19,9 @@ without it. Issue 14's bar: below 10 %.
 from __future__ import annotations
 
 import argparse
-import time
 import warnings
-from collections.abc import Callable
 
-import numpy as np
-from scipy.signal import lfilter
+from shared import best_of, drive_like_data
 from threadpoolctl import threadpool_limits
 
 from feeddrive import IOData, order_scan
@@ -36,26 +33,6 @@ from feeddrive.ident.regions import cancellation_overlap
 from feeddrive.ident.regressor import Layout, n_params
 
 ORDERS = range(1, 11)
-
-
-def best_of(fn: Callable[[], object], repeat: int) -> float:
-    """Shortest wall time of ``repeat`` calls [s]."""
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
-
-
-def make_data(n: int) -> IOData:
-    """The fourth-order drive-like system of bench_ident.py, 1 % output noise."""
-    rng = np.random.default_rng(0)
-    a = np.real(np.poly([0.94, 0.79, 0.397 + 0.880j, 0.397 - 0.880j]))
-    b = np.array([0.0, 0.02, 0.05, -0.03, 0.01])
-    u = rng.standard_normal(n)
-    y = lfilter(b, a, u)
-    return IOData(u=u, y=y + 0.01 * np.std(y) * rng.standard_normal(n), dt=0.004)
 
 
 def scan(data: IOData, covariance: str = "classical") -> None:
@@ -81,7 +58,8 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=1_000_000)
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
-    data = make_data(args.samples)
+    u, y = drive_like_data(args.samples)  # the system of bench_ident.py
+    data = IOData(u=u, y=y, dt=0.004)
     with threadpool_limits(limits=1), warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scan(data[:5000])  # compile the numba kernels

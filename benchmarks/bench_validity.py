@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
+from shared import best_of
 from threadpoolctl import threadpool_limits
 
 from feeddrive.paper import TABLE1
@@ -30,15 +30,6 @@ from feeddrive.validate.accuracy import (
 )
 
 MAP_BAR, CROSS_BAR = 10.0, 60.0  # [s]
-
-
-def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -61,9 +52,9 @@ def main() -> None:
                 drive.simulate(vrv=u, dt=0.004, samples=100, line_phase=float(p))
 
     bare()  # compile
-    t_bare = best(bare, args.repeat)
-    t_map = best(lambda: accuracy_map(model, drive), args.repeat)
-    t_cross = best(lambda: cross_validity(drive), 1)
+    t_bare = best_of(bare, args.repeat)
+    t_map = best_of(lambda: accuracy_map(model, drive), args.repeat)
+    t_cross = best_of(lambda: cross_validity(drive), 1)
     load = os.getloadavg()[0]
     print(f"load average {load:.1f} on {os.cpu_count()} cores (one process, one thread)")
     print(f"{'':34s} {'s':>7s} {'bar s':>6s} {'x bare':>7s}")

@@ -82,18 +82,23 @@ class Experiment:
         """The order the paper chose."""
         return int(paper_tables()[self.key]["chosen_order"])
 
-    def data(self, drive: Any = None) -> IOData:
-        """Run the step test on ``drive`` (default ``FeedDrive.paper()``) from rest."""
+    def data(self, drive: Any = None, line_phase: float | None = None) -> IOData:
+        """Run the step test on ``drive`` (default ``FeedDrive.paper()``) from rest.
+
+        ``line_phase`` is the line angle at the start [rad] (default the simulator's).
+        """
         from feeddrive.sim import FeedDrive
 
         drive = FeedDrive.paper() if drive is None else drive
         step = {self.input: signals.step(self.amplitude)}
-        record = drive.simulate(**step, dt=self.dt, samples=self.samples)
+        phase = {} if line_phase is None else {"line_phase": float(line_phase)}
+        record = drive.simulate(**step, dt=self.dt, samples=self.samples, **phase)
         return IOData.from_record(record, input=self.input, output=self.output)
 
-    def scan(self, drive: Any = None) -> OrderScan:
+    def scan(self, drive: Any = None, line_phase: float | None = None) -> OrderScan:
         """Identify the models of every order with the paper's convention (``initial="zero"``)."""
-        return order_scan(self.data(drive), orders=self.orders, delay=self.delay, initial="zero")
+        data = self.data(drive, line_phase)
+        return order_scan(data, orders=self.orders, delay=self.delay, initial="zero")
 
 
 TABLE1 = Experiment(

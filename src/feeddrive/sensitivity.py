@@ -14,8 +14,6 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from feeddrive import signals
-from feeddrive.data import IOData
 from feeddrive.ident import arx
 from feeddrive.paper import TABLE1, Experiment, pole_distances, printed_roots
 from feeddrive.sim import FeedDrive
@@ -58,13 +56,7 @@ def line_phase_sensitivity(
     printed, _ = printed_roots(experiment, order)
     rows = []
     for phase in phases:
-        record = drive.simulate(
-            **{experiment.input: signals.step(experiment.amplitude)},
-            dt=experiment.dt,
-            samples=experiment.samples,
-            line_phase=float(phase),
-        )
-        data = IOData.from_record(record, input=experiment.input, output=experiment.output)
+        data = experiment.data(drive, line_phase=phase)
         model = arx(data, order=order, delay=experiment.delay, initial="zero")
         poles = model.poles[np.lexsort((np.abs(model.poles), np.angle(model.poles)))]
         row: dict[str, float | complex] = {"phase": float(phase)}

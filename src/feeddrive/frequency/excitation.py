@@ -97,6 +97,11 @@ def _check_timing(dt: float, period_samples: int, periods: int) -> None:
         raise ParameterError(f"periods == {periods}, must be >= 1")
 
 
+def _check_amplitude(amplitude: float) -> None:
+    if not (np.isfinite(amplitude) and amplitude > 0):
+        raise ParameterError(f"amplitude == {amplitude}, must be positive")
+
+
 def _grid_lines(
     n: int, dt: float, band: tuple[float, float], grid: str, rng: np.random.Generator
 ) -> NDArray[np.int_]:
@@ -175,8 +180,7 @@ def multisine(
         A band above Nyquist or without a line, a bad grid, phase or timing.
     """
     _check_timing(dt, period_samples, periods)
-    if not (np.isfinite(amplitude) and amplitude > 0):
-        raise ParameterError(f"amplitude == {amplitude}, must be positive")
+    _check_amplitude(amplitude)
     if crest_iterations < 0:
         raise ParameterError(f"crest_iterations == {crest_iterations}, must be >= 0")
     rng = np.random.default_rng(seed)
@@ -233,8 +237,7 @@ def prbs(
         raise ParameterError(f"bits == {bits}, must be in 2..32")
     if clock < 1:
         raise ParameterError(f"clock == {clock}, must be >= 1 sample per bit")
-    if not (np.isfinite(amplitude) and amplitude > 0):
-        raise ParameterError(f"amplitude == {amplitude}, must be positive")
+    _check_amplitude(amplitude)
     n_bits = (1 << bits) - 1
     _check_timing(dt, n_bits * clock, periods)
     seq = sps.max_len_seq(bits)[0].astype(float)
@@ -283,8 +286,7 @@ def chirp(
         raise ParameterError(f"band == {f0:g}:{f1:g} Hz, must be positive frequencies")
     if method not in ("linear", "logarithmic"):
         raise ParameterError(f"method == {method!r}, must be 'linear' or 'logarithmic'")
-    if not (np.isfinite(amplitude) and amplitude > 0):
-        raise ParameterError(f"amplitude == {amplitude}, must be positive")
+    _check_amplitude(amplitude)
     t = dt * np.arange(samples)
     one = amplitude * sps.chirp(t, f0=f0, t1=t[-1], f1=f1, method=method, phi=-90.0)
     return Excitation(np.tile(one, periods), float(dt), int(samples), int(periods), "chirp")

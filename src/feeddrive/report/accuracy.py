@@ -117,26 +117,11 @@ class PoleSpread:
 
 def pole_spread(exp: Experiment, drive: Any, line_phases: int = 12) -> PoleSpread:
     """Identify the experiment's chosen-order model at ``line_phases`` start phases."""
-    from feeddrive import signals
-    from feeddrive.data import IOData
-    from feeddrive.ident import order_scan
-
     phases = 2 * np.pi * np.arange(line_phases) / line_phases
     paper = printed_roots(exp, exp.chosen_order)[0]
     rows = []
     for phase in phases:
-        record = drive.simulate(
-            **{exp.input: signals.step(exp.amplitude)},
-            dt=exp.dt,
-            samples=exp.samples,
-            line_phase=float(phase),
-        )
-        data = IOData.from_record(record, input=exp.input, output=exp.output)
-        ours = (
-            order_scan(data, orders=exp.orders, delay=exp.delay, initial="zero")
-            .models[exp.chosen_order]
-            .poles
-        )
+        ours = exp.scan(drive, line_phase=phase).models[exp.chosen_order].poles
         cost = np.abs(paper[:, None] - ours[None, :])
         r, c = linear_sum_assignment(cost)
         paired = np.empty(paper.size, dtype=complex)
