@@ -84,7 +84,7 @@ def test_a_browser_shows_every_table_and_image(tmp_path: Path) -> None:
     out = tmp_path / "out"
     run = CliRunner().invoke(app, ["report", str(write_result(tmp_path)), "--out", str(out)])
     assert run.exit_code == 0, run.output
-    assert_shown(out / "report.html", tmp_path, images=5, tables=4)
+    assert_shown(out / "report.html", tmp_path, images=5, tables=5)  # + the uncertainty table
     shot = tmp_path / "report.png"
     chromium(
         out / "report.html", tmp_path / "profile", "--window-size=1200,4200", f"--screenshot={shot}"
