@@ -308,14 +308,25 @@ def read_info(path: str | Path) -> RecordInfo:
     return RecordInfo(**fields)
 
 
-def _resonance(model: PulseTransferFunction) -> tuple[float, float]:
-    """Natural frequency [Hz] and damping of the model's least-damped resonant pole pair."""
+def _resonance(model: PulseTransferFunction) -> tuple[float, float, float | None]:
+    """Natural frequency [Hz], damping and frequency std [Hz] of the least-damped resonant pair.
+
+    The standard deviation is the delta method's (``model.uncertainty()``, the
+    ARX covariance from the QR's R factor) for the same pole pair; None when
+    the covariance is not finite (a rank-deficient regressor).
+    """
     found = resonance(model.to_control())
     if found is None:
         raise DataError(
             f"the order-{model.order} model has no resonant pole pair: no resonance to track"
         )
-    return found
+    freq_hz, damping = found
+    pairs = model.uncertainty().resonances
+    std = None
+    if pairs:
+        nearest = min(pairs, key=lambda r: abs(r.frequency_hz - freq_hz) + abs(r.damping - damping))
+        std = float(nearest.frequency_std) if math.isfinite(nearest.frequency_std) else None
+    return freq_hz, damping, std
 
 
 def _friction(frame: pd.DataFrame, info: RecordInfo) -> tuple[float, float]:
@@ -357,7 +368,8 @@ def analyse(path: str | Path, *, order: int = ORDER) -> dict[str, Any]:
     dict
         ``axis, machine, time`` (datetime, UTC), ``day``, ``method``, ``order``,
         ``delay``, ``dt`` [s], ``a``, ``b`` (coefficients), ``poles`` ([re, im]
-        pairs), ``resonance_hz`` [Hz], ``damping``, ``dc_gain`` [m/s per V],
+        pairs), ``resonance_hz`` [Hz], ``resonance_std`` [Hz] (its standard
+        deviation by the delta method, None if the covariance is not finite), ``damping``, ``dc_gain`` [m/s per V],
         ``friction_n`` [N] and ``speed_mps`` [m/s] (traverse), ``equation_error``
         [(m/s)^2], ``fit_percent`` [%] (free run of the model on the step),
         ``n_samples``, ``package_version``.
@@ -381,7 +393,7 @@ def analyse(path: str | Path, *, order: int = ORDER) -> dict[str, Any]:
     step = data[:STEP_SAMPLES]
     fit = ARX(order=order, delay=DELAY, initial="zero").fit(step)
     model = fit.model_
-    freq_hz, damping = _resonance(model)
+    freq_hz, damping, freq_std = _resonance(model)
     friction, speed = _friction(frame, info)
     return {
         "axis": info.axis,
@@ -396,6 +408,7 @@ def analyse(path: str | Path, *, order: int = ORDER) -> dict[str, Any]:
         "b": model.b.tolist(),
         "poles": [[float(z.real), float(z.imag)] for z in model.poles],
         "resonance_hz": freq_hz,
+        "resonance_std": freq_std,
         "damping": damping,
         "dc_gain": model.dcgain,
         "friction_n": friction,

@@ -7,7 +7,8 @@ Two tables (SQLAlchemy Core):
     bytes): where it came from (``path``, ``axis``, ``machine``, ``time`` UTC,
     ``day``), how it was identified (``package_version``, ``method``,
     ``order``, ``delay``, ``dt``), the model (``a``, ``b``, ``poles`` as JSON),
-    what it says (``resonance_hz``, ``damping``, ``dc_gain``, ``friction_n``,
+    what it says (``resonance_hz`` with its standard deviation ``resonance_std``,
+    NULL in rows of stores older than the column, ``damping``, ``dc_gain``, ``friction_n``,
     ``speed_mps``), how well (``equation_error``, ``fit_percent``,
     ``n_samples``), and ``status`` (``"ok"`` or ``"failed"``, then ``reason``
     says why), ``identified_at``.
@@ -62,8 +63,12 @@ __all__ = [
     "store_url",
 ]
 
-#: layout of the tables; raised whenever a column is added, renamed or changes meaning
+#: layout of the tables; raised whenever a column is renamed or changes meaning, or a
+#: column that old readers cannot do without is added. Nullable columns added since
+#: version 1 (:data:`ADDED_COLUMNS`) are added to an older store when it is opened.
 SCHEMA_VERSION = 1
+#: nullable columns added after version 1: an older store gets them (NULL) on opening
+ADDED_COLUMNS = ("resonance_std",)
 #: how long a SQLite writer waits for another one's lock [ms]
 SQLITE_BUSY_TIMEOUT_MS = 60_000
 #: longest axis and machine id the store holds [characters]
@@ -94,6 +99,7 @@ identifications = sa.Table(
     sa.Column("b", sa.JSON),
     sa.Column("poles", sa.JSON),
     sa.Column("resonance_hz", sa.Float),
+    sa.Column("resonance_std", sa.Float, nullable=True),
     sa.Column("damping", sa.Float),
     sa.Column("dc_gain", sa.Float),
     sa.Column("friction_n", sa.Float),
@@ -321,11 +327,33 @@ class Store:
             with self.engine.begin() as conn:
                 self._insert_ignore(conn, schema_version, [{"id": 1, "version": SCHEMA_VERSION}])
                 found = conn.execute(sa.select(schema_version.c.version)).scalar_one()
+            if found == SCHEMA_VERSION:
+                self._add_missing_columns()
         if found != SCHEMA_VERSION:
             raise DataError(
                 f"store {self!r} has schema version {found}; this feeddrive writes version "
                 f"{SCHEMA_VERSION}: use a new store"
             )
+
+    def _add_missing_columns(self) -> None:
+        """Add the :data:`ADDED_COLUMNS` an older store lacks (NULL in its rows)."""
+        for name in ADDED_COLUMNS:
+            present = {c["name"] for c in sa.inspect(self.engine).get_columns("identifications")}
+            if name in present:
+                continue
+            column = identifications.c[name]
+            kind = column.type.compile(dialect=self.engine.dialect)
+            statement = sa.text(f"ALTER TABLE identifications ADD COLUMN {name} {kind}")
+            try:
+                with self.engine.begin() as conn:
+                    conn.execute(statement)
+            except (OperationalError, ProgrammingError):
+                # another process added it between the check and the ALTER
+                present = {
+                    c["name"] for c in sa.inspect(self.engine).get_columns("identifications")
+                }
+                if name not in present:
+                    raise
 
     @property
     def schema_version(self) -> int:
