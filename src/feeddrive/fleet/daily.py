@@ -324,7 +324,7 @@ def _resonance(model: PulseTransferFunction) -> tuple[float, float, float | None
     pairs = model.uncertainty().resonances
     std = None
     if pairs:
-        nearest = min(pairs, key=lambda r: abs(r.frequency_hz - freq_hz) + abs(r.damping - damping))
+        nearest = min(pairs, key=lambda r: abs(r.frequency_hz - freq_hz))
         std = float(nearest.frequency_std) if math.isfinite(nearest.frequency_std) else None
     return freq_hz, damping, std
 
@@ -369,7 +369,8 @@ def analyse(path: str | Path, *, order: int = ORDER) -> dict[str, Any]:
         ``axis, machine, time`` (datetime, UTC), ``day``, ``method``, ``order``,
         ``delay``, ``dt`` [s], ``a``, ``b`` (coefficients), ``poles`` ([re, im]
         pairs), ``resonance_hz`` [Hz], ``resonance_std`` [Hz] (its standard
-        deviation by the delta method, None if the covariance is not finite), ``damping``, ``dc_gain`` [m/s per V],
+        deviation by the delta method, None if the covariance is not finite),
+        ``damping``, ``dc_gain`` [m/s per V],
         ``friction_n`` [N] and ``speed_mps`` [m/s] (traverse), ``equation_error``
         [(m/s)^2], ``fit_percent`` [%] (free run of the model on the step),
         ``n_samples``, ``package_version``.

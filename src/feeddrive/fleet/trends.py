@@ -28,6 +28,19 @@ its friction and gain. Then:
 Each of the three median rules also demands a change of more than
 :attr:`Detector.sigmas` times the axis's own baseline scatter (1.4826 MAD of
 the single records), so an axis whose test scatters more needs a larger drift.
+For the resonance that scatter is combined with each record's own uncertainty
+(``resonance_std``, the delta method's standard deviation of the identified
+frequency, stored by :func:`feeddrive.fleet.daily.analyse`): both stiffness
+rules, the CUSUM and the median, alarm only on a day when the rolling median
+of the drops exceeds ``k sqrt(sigma_baseline^2 + sigma_record^2)`` (the
+record's sigma as the rolling median of the window), with ``k =``
+:attr:`Detector.sigmas` ``= 3``: one-sided, a normal shift beyond 3 sigma
+happens by chance on 0.13 % of single records, and the median of five
+records beyond it far more rarely, so healthy axes with an uncertain
+identification (a test that excited the resonance poorly) do not alarm on
+it; 3 is also the level MATLAB and ``docs/uncertainty.md`` draw their regions
+at, and the value the other median rules already used. A store without the
+column (rows NULL) gives ``sigma_record = 0``: the baseline scatter alone.
 
 One alarm per axis and kind, on the first day its test fires. Its ``score``
 is the urgency: the axis's latest drift (the same rolling median against the
@@ -104,7 +117,11 @@ class Detector:
         Relative drop of the resonance median that alarms at once (0 < drop < 1).
     sigmas : float
         Smallest change of a median rule in baseline sigmas of the single records
-        (>= 0; 0: the relative thresholds alone).
+        (>= 0; 0: the relative thresholds alone); friction and gain.
+    resonance_sigmas : float
+        k of the resonance: both stiffness rules need the rolling median drop
+        beyond k combined sigmas, ``k sqrt(sigma_baseline^2 + sigma_record^2)``
+        (>= 0; 0: no such condition).
     friction_rise : float
         Relative rise of the friction that alarms.
     gain_change : float
@@ -122,6 +139,7 @@ class Detector:
     window: int = 5
     resonance_drop: float = 0.05
     sigmas: float = 3.0
+    resonance_sigmas: float = 3.0
     friction_rise: float = 0.20
     gain_change: float = 0.03
     mode_gap: float = 0.01
@@ -147,8 +165,10 @@ class Detector:
             raise ParameterError(
                 f"resonance_drop == {self.resonance_drop!r}, must be a fraction in (0, 1)"
             )
-        if not (_number(self.sigmas) and self.sigmas >= 0):
-            raise ParameterError(f"sigmas == {self.sigmas!r}, must be >= 0")
+        for name in ("sigmas", "resonance_sigmas"):
+            value = getattr(self, name)
+            if not (_number(value) and value >= 0):
+                raise ParameterError(f"{name} == {value!r}, must be >= 0")
 
 
 def _number(value: object) -> bool:
@@ -203,6 +223,14 @@ class AxisTrend:
         drop (from the baseline modes, :func:`resonance_drops`), friction rise, gain change.
     resonance_modes : ndarray
         The baseline's resonance modes [Hz] (:func:`resonance_modes`); one on most axes.
+    resonance_std : ndarray
+        The stored standard deviation of each record's resonance [Hz] (0 where
+        the store has none: rows of an older store).
+    shift : ndarray
+        Rolling median of the resonance drop in units of the combined
+        uncertainty ``sqrt(sigma_hz^2 + resonance_std^2)`` (its rolling median)
+        after each record (0 in the baseline): a stiffness alarm needs
+        ``shift > Detector.resonance_sigmas``.
     """
 
     axis: str
@@ -215,6 +243,8 @@ class AxisTrend:
     cusum: np.ndarray
     drift: Mapping[str, np.ndarray] = field(repr=False)
     resonance_modes: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    resonance_std: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    shift: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
 
 def _rolling_median(x: np.ndarray, window: int) -> np.ndarray:
@@ -260,8 +290,12 @@ def _axis_trend(axis: str, rows: pd.DataFrame, det: Detector) -> AxisTrend:
     f = rows["resonance_hz"].to_numpy(dtype=float)
     gain = rows["dc_gain"].to_numpy(dtype=float)
     fric = rows["friction_n"].to_numpy(dtype=float)
+    std = np.zeros(f.size)
+    if "resonance_std" in rows:
+        std = np.nan_to_num(rows["resonance_std"].to_numpy(dtype=float), nan=0.0)
     base = days < days[0] + det.baseline_days
     cusum = np.zeros(f.size)
+    shift = np.zeros(f.size)
     drift = {kind: np.zeros(f.size) for kind in KINDS}
     baseline: dict[str, float] = {}
     modes = np.zeros(0)
@@ -292,8 +326,11 @@ def _axis_trend(axis: str, rows: pd.DataFrame, det: Detector) -> AxisTrend:
         }
         for series in drift.values():
             series[base] = 0.0
+        combined = np.sqrt(sigma**2 + std**2)  # the baseline's scatter and the record's own
+        shift = _rolling_median(drops, det.window) / _rolling_median(combined, det.window)
+        shift[base] = 0.0
     damping = rows["damping"].to_numpy(dtype=float)
-    return AxisTrend(axis, days, f, damping, gain, fric, baseline, cusum, drift, modes)
+    return AxisTrend(axis, days, f, damping, gain, fric, baseline, cusum, drift, modes, std, shift)
 
 
 def trends_of(frame: pd.DataFrame, detector: Detector | None = None) -> dict[str, AxisTrend]:
@@ -354,11 +391,13 @@ def detect(trends: Mapping[str, AxisTrend], detector: Detector | None = None) ->
         if not trend.baseline:
             continue
         b, n = trend.baseline, det.sigmas
-        drop = max(det.resonance_drop, n * b["sigma_hz"] / b["resonance_hz"])
         rise = max(det.friction_rise, n * b["sigma_friction"])
         change = max(det.gain_change, n * b["sigma_gain"])
         fired = {
-            "stiffness": (trend.cusum > det.cusum_h) | (trend.drift["stiffness"] > drop),
+            "stiffness": (
+                (trend.cusum > det.cusum_h) | (trend.drift["stiffness"] > det.resonance_drop)
+            )
+            & (trend.shift > det.resonance_sigmas),
             "friction": trend.drift["friction"] > rise,
             "gain": np.abs(trend.drift["gain"]) > change,
         }
