@@ -105,10 +105,10 @@ def _old_store(path: Path) -> None:
 def test_an_old_store_opens_gets_the_column_and_reads_null(tmp_path: Path) -> None:
     path = tmp_path / "old.sqlite"
     _old_store(path)
-    names = {c["name"] for c in sa.inspect(sa.create_engine(f"sqlite:///{path}")).get_columns(
-        "identifications"
-    )}
-    assert "resonance_std" not in names
+    engine = sa.create_engine(f"sqlite:///{path}")
+    columns = sa.inspect(engine).get_columns("identifications")
+    assert "resonance_std" not in {c["name"] for c in columns}
+    engine.dispose()
     store = Store(path)
     assert store.schema_version == 1
     store.add([_row(1, 48.5, 0.5)])
@@ -151,6 +151,6 @@ def test_a_shift_beyond_the_combined_uncertainty_alarms() -> None:
     assert (alarm.kind, alarm.day) == ("stiffness", 28)  # CUSUM, clipped steps of 2.5 a day
     # a larger record std makes the same 2 Hz uncertain: no alarm (3 x 0.73 = 2.2 Hz)
     assert detect(trends_of(_series(2.0, 0.7), det), det) == []
-    # k is Detector.resonance_sigmas: at k = 1.5 the shift of 1 Hz (1.8 combined sigmas) is beyond it
+    # k is Detector.resonance_sigmas: at k = 1.5 the 1 Hz (1.8 combined sigmas) is beyond it
     loose = Detector(resonance_sigmas=1.5)
     assert [a.day for a in detect(trends_of(_series(1.0, 0.5), loose), loose)] == [28]

@@ -34,13 +34,15 @@ frequency, stored by :func:`feeddrive.fleet.daily.analyse`): both stiffness
 rules, the CUSUM and the median, alarm only on a day when the rolling median
 of the drops exceeds ``k sqrt(sigma_baseline^2 + sigma_record^2)`` (the
 record's sigma as the rolling median of the window), with ``k =``
-:attr:`Detector.sigmas` ``= 3``: one-sided, a normal shift beyond 3 sigma
-happens by chance on 0.13 % of single records, and the median of five
-records beyond it far more rarely, so healthy axes with an uncertain
-identification (a test that excited the resonance poorly) do not alarm on
-it; 3 is also the level MATLAB and ``docs/uncertainty.md`` draw their regions
-at, and the value the other median rules already used. A store without the
-column (rows NULL) gives ``sigma_record = 0``: the baseline scatter alone.
+:attr:`Detector.resonance_sigmas` ``= 3``, chosen before measuring: one-sided,
+a normal shift beyond 3 sigma happens by chance on 0.13 % of single records,
+and the median of five records beyond it far more rarely, so a healthy axis
+whose identification is uncertain does not alarm on it; 3 is also the level
+of the other median rules (:attr:`Detector.sigmas`) and of MATLAB's regions.
+The price is a later stiffness alarm (docs/fleet.md: on the seed-3 fleet the
+stiffness false alarms go from 3 to 0, the median stiffness delay from +1 to
++11 days). A store without the column (rows NULL) gives ``sigma_record = 0``:
+the baseline scatter alone.
 
 One alarm per axis and kind, on the first day its test fires. Its ``score``
 is the urgency: the axis's latest drift (the same rolling median against the
