@@ -52,6 +52,7 @@ from sqlalchemy.exc import IntegrityError, OperationalError, ProgrammingError, S
 from feeddrive.exceptions import DataError
 
 __all__ = [
+    "ADDED_COLUMNS",
     "COLUMNS",
     "ID_LENGTH",
     "SCHEMA_VERSION",
