@@ -36,6 +36,12 @@ class Observer(StrEnum):
     kalman = "kalman"
 
 
+class UncertaintySource(StrEnum):
+    identified = "identified"
+    physical = "physical"
+    both = "both"
+
+
 class Output(StrEnum):
     auto = "auto"
     velocity = "velocity"
@@ -79,6 +85,7 @@ def result_drive(result: IdentificationResult) -> FeedDrive:
 
 def _cell(value: str | float | int | None) -> str:
     from rich.markup import escape
+    import numpy as np
 
     from feeddrive.report.html import format_number
 
@@ -165,11 +172,21 @@ def design(
     drive_file: Annotated[
         Path | None, drive_option("the result's drive, else the paper preset")
     ] = None,
+    uncertainty: Annotated[
+        UncertaintySource,
+        typer.Option(
+            "--uncertainty",
+            help="What the robustness check varies: plants drawn from the model's covariance "
+            "(identified), the drive by +-20 % (physical), or both.",
+        ),
+    ] = UncertaintySource.both,
 ) -> None:
     """Design a digital position controller from an identified model and verify it on the
     nonlinear drive against the proportional baseline.
 
     The drive is the one the result names, else the paper preset, or --drive.
+    --uncertainty both (default) runs the robustness check on --monte-carlo perturbed
+    drives and on as many plants drawn from the model's covariance.
     A progress bar on stderr follows the Monte Carlo robustness check.
 
     Example:
@@ -179,6 +196,7 @@ def design(
         --json design.json
       feeddrive design result.json --drive mydrive.toml --method lq
     """
+    import numpy as np
     from rich.console import Console
     from rich.progress import Progress
 
@@ -203,6 +221,17 @@ def design(
             f"--dt {dt} s does not match the model's sampling interval {model.dt} s: "
             "identify at the controller's interval"
         )
+    source = uncertainty.value
+    cov = model.covariance
+    if cov is None or not np.isfinite(cov).all():
+        why = f"{result.name} order {m} carries no covariance (identified before it was stored)"
+        if source == "identified":
+            raise DataError(f"{why}: identify it again, or give --uncertainty physical")
+        if source == "both" and monte_carlo:
+            Console(stderr=True).print(
+                f"note: {escape(why)}; only the physical spread is checked", soft_wrap=True
+            )
+        source = "physical"
     spec = DesignSpec(observer=observer.value)  # type: ignore[arg-type]
     if bandwidth is not None:
         spec = replace(spec, bandwidth_fraction=bandwidth)
@@ -224,6 +253,7 @@ def design(
             progress=lambda i: bar.update(task, completed=i),
             load_model=load_model(load_json) if load_json is not None else None,
             strict=strict,
+            uncertainty=source,  # type: ignore[arg-type]
         )
     for w in caught:
         if issubclass(w.category, DesignWarning):
@@ -242,6 +272,13 @@ def design(
         base = res.baseline_monte_carlo
         err.print(
             f"robustness: {mc.stable} of {mc.runs} perturbed drives stable under the design"
+            + (f", {base.stable} under the baseline" if base is not None else "")
+        )
+    if res.identified_monte_carlo is not None:
+        mc, base = res.identified_monte_carlo, res.baseline_identified_monte_carlo
+        err.print(
+            f"robustness: {mc.stable} of {mc.runs} plants drawn from the model's covariance "
+            "stable under the design"
             + (f", {base.stable} under the baseline" if base is not None else "")
         )
     if out is not None:
