@@ -99,7 +99,7 @@ def result_json(tmp_path_factory):
 
 def test_cli_both_reports_both_checks(result_json, tmp_path):
     doc = tmp_path / "d.json"
-    line = f"design {result_json} --monte-carlo 2 --seed 1 --json {doc}"
+    line = f"design {result_json} --monte-carlo 2 --seed 1 --json {doc} --out {tmp_path}"
     res = runner.invoke(app, shlex.split(line))
     assert res.exit_code == 0, res.output
     d = json.loads(doc.read_text())
@@ -108,6 +108,8 @@ def test_cli_both_reports_both_checks(result_json, tmp_path):
     assert mc["runs"] == 2 and mc["seed"] == 1 and mc["covariance_method"] == "classical"
     assert 0 <= mc["stable"] <= 2 and set(mc["design"]) == set(MODEL_FIGURES)
     assert "plants drawn from the model's covariance" in res.stderr
+    page = (tmp_path / "report.html").read_text()
+    assert "Robustness to the identified uncertainty" in page and "gain margin [-]" in page
 
 
 def test_cli_physical_keeps_the_old_document(result_json, tmp_path):

@@ -7,8 +7,9 @@ import math
 import numpy as np
 
 from feeddrive.design.controller import DigitalController
+from feeddrive.design.identified import MODEL_FIGURES
 from feeddrive.design.result import DesignResult
-from feeddrive.design.verify import FIGURES, Figures
+from feeddrive.design.verify import FIGURES, Figures, MonteCarlo
 from feeddrive.plot import Plot, plot_closed_loop
 from feeddrive.report.html import Image, Section, Table
 
@@ -23,6 +24,25 @@ FIGURE_ROWS = {
     "load_recovery_time": ("load recovery time (10 %) [s]", 1.0),
     "static_stiffness": ("static stiffness [N/um]", 1e-6),
 }
+
+#: the rows of the check on plants drawn from the covariance (beside FIGURE_ROWS)
+MODEL_ROWS = {
+    **FIGURE_ROWS,
+    "gain_margin": ("gain margin [-]", 1.0),
+    "phase_margin": ("phase margin [deg]", 1.0),
+    "sensitivity_peak": ("sensitivity peak [-]", 1.0),
+    "closed_loop_radius": ("largest closed-loop pole |z| [-]", 1.0),
+}
+
+
+def _spread_rows(mc: MonteCarlo, names: tuple[str, ...]) -> list[list[str | float | None]]:
+    rows: list[list[str | float | None]] = []
+    for name in names:
+        label, factor = MODEL_ROWS[name]
+        spread = mc.spread_of(name)
+        stats = ("mean", "std", "min", "max")
+        rows.append([label, *(None if spread[k] is None else spread[k] * factor for k in stats)])
+    return rows
 
 
 def _shown(value: float, factor: float) -> float | None:
@@ -88,7 +108,8 @@ def design_sections(
     sections : list of Section
     tables : dict of str to Table
         By name: ``figures``, ``margins``, ``controller``, ``baseline_controller`` and,
-        with a robustness check, ``robustness``.
+        with a robustness check, ``robustness``; with draws from the covariance,
+        ``robustness_identified``.
     plots : dict of str to Plot
         By experiment: ``step``, ``ramp``, ``load``.
     """
@@ -158,18 +179,10 @@ def design_sections(
     ]
     mc, base = result.monte_carlo, result.baseline_monte_carlo
     if mc is not None:
-        rows: list[list[str | float | None]] = []
-        for name in (*FIGURES, "static_stiffness"):
-            label, factor = FIGURE_ROWS[name]
-            spread = mc.spread_of(name)
-            stats = ("mean", "std", "min", "max")
-            rows.append(
-                [label, *(None if spread[k] is None else spread[k] * factor for k in stats)]
-            )
         tables["robustness"] = Table(
             "the design's figures over the stable drives",
             ["figure", "mean", "std", "min", "max"],
-            rows,
+            _spread_rows(mc, (*FIGURES, "static_stiffness")),
         )
         also = f", {base.stable} under the baseline" if base is not None else ""
         sections.append(
@@ -180,6 +193,24 @@ def design_sections(
                 f"seed {mc.seed}).",
                 mc.stable == mc.runs,
                 tables=[tables["robustness"]],
+            )
+        )
+    mc, base = result.identified_monte_carlo, result.baseline_identified_monte_carlo
+    if mc is not None:
+        tables["robustness_identified"] = Table(
+            "the design's figures on the stable drawn plants (linear loops on the models)",
+            ["figure", "mean", "std", "min", "max"],
+            _spread_rows(mc, MODEL_FIGURES),
+        )
+        also = f", {base.stable} under the baseline" if base is not None else ""
+        sections.append(
+            Section(
+                "Robustness to the identified uncertainty",
+                f"{mc.stable} of {mc.runs} plants drawn from the model's covariance "
+                f"({mc.covariance_method or 'given'}, seed {mc.seed}) stable under the "
+                f"design{also}.",
+                mc.stable == mc.runs,
+                tables=[tables["robustness_identified"]],
             )
         )
     return sections, tables, plots
