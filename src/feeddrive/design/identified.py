@@ -79,7 +79,9 @@ class IdentifiedMonteCarlo(MonteCarlo):
         }
 
 
-def _drawn_controller(controller: DigitalController, drawn: PulseTransferFunction) -> DigitalController:
+def _drawn_controller(
+    controller: DigitalController, drawn: PulseTransferFunction
+) -> DigitalController:
     """``controller`` with its design plant replaced by ``drawn``, realized as the nominal is."""
     plant, dt = controller.plant, controller.dt
     g = drawn.to_control()
@@ -103,7 +105,8 @@ def model_figures(controller: DigitalController) -> ModelFigures:
     zero = np.zeros_like(t)
     x_s = np.asarray(ct.forced_response(loop, T=t, U=[np.full_like(t, STEP), zero, zero]).outputs)
     ramp = RAMP_SPEED * t
-    x_r = np.asarray(ct.forced_response(loop, T=t, U=[ramp, np.full_like(t, RAMP_SPEED), zero]).outputs)
+    v_r = np.full_like(t, RAMP_SPEED)
+    x_r = np.asarray(ct.forced_response(loop, T=t, U=[ramp, v_r, zero]).outputs)
     m = margins(controller)
     return ModelFigures(
         max(0.0, float(np.max(x_s) - STEP)) / STEP,

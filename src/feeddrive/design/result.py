@@ -18,9 +18,10 @@ same drives. With plants drawn from the model's covariance
 (``uncertainty="identified"`` or ``"both"``, :mod:`feeddrive.design.identified`) it adds
 ``"monte_carlo_identified": {"runs", "stable", "seed", "covariance_method",
 "design": MODEL_SPREAD, "baseline_stable", "baseline": MODEL_SPREAD}`` with MODEL_SPREAD
-the spread of each of :data:`feeddrive.design.identified.MODEL_FIGURES`. Beside them: the baseline controller, each loop's margins on
-the model, the model and the drive, and (given a load model) each loop's
-peak load deflection predicted from the identified models alone.
+the spread of each of :data:`feeddrive.design.identified.MODEL_FIGURES`. Beside
+them: the baseline controller, each loop's margins on the model, the model and
+the drive, and (given a load model) each loop's peak load deflection predicted
+from the identified models alone.
 """
 
 from __future__ import annotations
