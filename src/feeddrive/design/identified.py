@@ -11,7 +11,7 @@ drive): a draw is *stable* when every closed-loop pole lies inside the unit
 circle, and its figures (:data:`MODEL_FIGURES`) are the 1 mm step's overshoot
 [-] and 2 % settling time [s], the steady following error [m] at 2.65 m/min,
 the gain margin [-], phase margin [deg] and sensitivity peak [-] at the plant
-input, and the closed loop's largest pole radius [-].
+input (:data:`MARGIN_POINTS` frequencies), and the closed loop's largest pole radius [-].
 """
 
 from __future__ import annotations
@@ -44,6 +44,9 @@ MODEL_FIGURES = (
 
 STEP = 1e-3  # [m], the step of the linear check
 DURATION = 1.0  # [s]
+#: frequency points of each drawn loop's margins (a quarter of the design's own: on the
+#: Table 1 order-3 design the figures agree with 4000 points to 1e-5, at a quarter of the cost)
+MARGIN_POINTS = 1000
 
 
 @dataclass(frozen=True)
@@ -107,7 +110,7 @@ def model_figures(controller: DigitalController) -> ModelFigures:
     ramp = RAMP_SPEED * t
     v_r = np.full_like(t, RAMP_SPEED)
     x_r = np.asarray(ct.forced_response(loop, T=t, U=[ramp, v_r, zero]).outputs)
-    m = margins(controller)
+    m = margins(controller, MARGIN_POINTS)
     return ModelFigures(
         max(0.0, float(np.max(x_s) - STEP)) / STEP,
         _settling(t, x_s.ravel() - STEP, SETTLE_BAND * STEP, 0.0),
