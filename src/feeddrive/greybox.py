@@ -56,10 +56,12 @@ import scipy.signal
 
 from feeddrive.data import IOData
 from feeddrive.exceptions import DataError, ParameterError
-from feeddrive.hac import newey_west
+from feeddrive.hac import newey_west_covariance
+from feeddrive.intervals import ParameterUncertainty, check_level
 
 __all__ = [
     "AxisParameters",
+    "COVARIANCE_METHODS",
     "CutoffSweep",
     "identify_axis",
     "cross_validate",
@@ -79,6 +81,9 @@ UNITS = MappingProxyType(
 BUTTER_ORDER = 4
 #: Cut-offs of the filter sweep, as multiples of the cut-off of the fit.
 SWEEP_FACTORS = (0.2, 0.5, 1.0, 1.5, 2.0)
+#: Covariance estimates of :meth:`AxisParameters.uncertainty`: Newey-West (``std``) or
+#: textbook (``std_ols``).
+COVARIANCE_METHODS = ("hac", "classical")
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,6 +153,10 @@ class AxisParameters:
         Bandwidth of the Newey-West estimate [rows after decimation].
     sweep : CutoffSweep or None
         The parameters at other cut-offs (None if not swept).
+    covariance, covariance_ols : ndarray or None
+        Newey-West and textbook covariance of the estimated parameters
+        (:attr:`estimated`, in that order) [products of the units];
+        ``std`` and ``std_ols`` are the square roots of their diagonals.
     """
 
     mass: float
@@ -165,14 +174,52 @@ class AxisParameters:
     std_ols: Mapping[str, float | None] = field(default_factory=dict)
     hac_lags: int = 0
     sweep: CutoffSweep | None = None
+    covariance: np.ndarray | None = None
+    covariance_ols: np.ndarray | None = None
 
-    def to_dict(self) -> dict[str, Any]:
+    @property
+    def estimated(self) -> tuple[str, ...]:
+        """The estimated parameters (all but ``coulomb_asymmetry`` for the symmetric model)."""
+        return PARAMETERS if self.v_rest is not None else _SYMMETRIC
+
+    def uncertainty(self, level: float = 0.95, method: str = "hac") -> ParameterUncertainty:
+        """The estimated parameters with covariance, std and intervals at ``level``.
+
+        Parameters
+        ----------
+        level : float
+            Confidence level of the intervals value +- q std, 0 < level < 1 (q the
+            normal quantile, as ``feeddrive.ident.Uncertainty``).
+        method : {"hac", "classical"}
+            Newey-West covariance (the one of ``std``) or the textbook one (``std_ols``).
+
+        Raises
+        ------
+        ParameterError
+            For a level outside (0, 1), an unknown method, or a result built
+            without covariance.
+        """
+        level = check_level(level)
+        if method not in COVARIANCE_METHODS:
+            raise ParameterError(f"method == {method!r}, must be 'hac' or 'classical'")
+        cov = self.covariance if method == "hac" else self.covariance_ols
+        if cov is None:
+            raise ParameterError("these axis parameters carry no covariance (not identify_axis's)")
+        names = self.estimated
+        values = [getattr(self, k) for k in names]
+        return ParameterUncertainty(names, values, cov, method, level, units=UNITS)
+
+    def to_dict(self, level: float = 0.95) -> dict[str, Any]:
         """The contract of ``feeddrive axis --json``.
 
         The parameters, ``relative_error``, ``std`` (HAC), and added beside
         them ``std_method``, ``hac_lags``, ``std_ols``, ``condition_number``
-        (of Phi), ``cutoff_hz``, ``decimation`` and ``filter_sweep``
-        (:meth:`CutoffSweep.to_dict`, or None).
+        (of Phi), ``cutoff_hz``, ``decimation``, ``filter_sweep``
+        (:meth:`CutoffSweep.to_dict`, or None), and, when the result carries
+        covariances, ``interval_level`` (``level``), ``intervals`` ([lower,
+        upper] of each parameter at ``level`` from ``std``, None where not
+        estimated), ``covariance_parameters`` (:attr:`estimated`),
+        ``covariance`` and ``covariance_ols``.
         """
         out: dict[str, Any] = {name: float(getattr(self, name)) for name in PARAMETERS}
         out["relative_error"] = float(self.relative_error)
@@ -184,6 +231,15 @@ class AxisParameters:
         out["cutoff_hz"] = float(self.cutoff_hz)
         out["decimation"] = int(self.decimation)
         out["filter_sweep"] = None if self.sweep is None else self.sweep.to_dict()
+        if self.covariance is None or self.covariance_ols is None:
+            check_level(level)
+            return out
+        hac = self.uncertainty(level).to_dict()
+        out["interval_level"] = hac["level"]
+        out["intervals"] = {k: hac["intervals"].get(k) for k in PARAMETERS}
+        out["covariance_parameters"] = hac["parameters"]
+        out["covariance"] = hac["covariance"]
+        out["covariance_ols"] = self.uncertainty(level, "classical").to_dict()["covariance"]
         return out
 
     def relative_std(self, name: str) -> float | None:
@@ -191,23 +247,27 @@ class AxisParameters:
         value, sd = getattr(self, name), self.std[name]
         return None if sd is None or value == 0 else sd / abs(value)
 
-    def summary(self) -> str:
-        """The parameters with their standard errors and relative standard errors, as text."""
+    def summary(self, level: float = 0.95) -> str:
+        """The parameters with their standard errors, relative standard errors and
+        intervals at ``level`` (from ``std``), as text."""
 
         def num(x: float | None) -> str:
             return "-" if x is None else f"{x:.4g}"
 
+        ivs = {} if self.covariance is None else self.uncertainty(level).intervals
+        head = f"{100 * check_level(level):g} % interval"
         lines = [
             f"{'parameter':<18} {'value':>12} {'std':>10} {'std %':>7} {'std_ols':>10} "
-            f"{'sweep +-':>10}  unit"
+            f"{'sweep +-':>10} {head:>23}  unit"
         ]
         for name in PARAMETERS:
             rel = self.relative_std(name)
             spread = None if self.sweep is None else self.sweep.half_range[name]
+            iv = f"[{ivs[name][0]:.5g}, {ivs[name][1]:.5g}]" if name in ivs else "-"
             lines.append(
                 f"{name:<18} {getattr(self, name):>12.5g} {num(self.std[name]):>10} "
                 f"{'-' if rel is None else f'{100 * rel:.2f}':>7} "
-                f"{num(self.std_ols.get(name)):>10} {num(spread):>10}  {UNITS[name]}"
+                f"{num(self.std_ols.get(name)):>10} {num(spread):>10} {iv:>23}  {UNITS[name]}"
             )
         lines.append(
             f"relative error {100 * self.relative_error:.3f} %, cond(Phi) "
@@ -383,7 +443,11 @@ def _least_squares(
     sigma = float(np.linalg.norm(resid)) / np.sqrt(n - p)
     r_inv = scipy.linalg.solve_triangular(r, np.eye(p))
     sd_ols = sigma * np.linalg.norm(r_inv, axis=1)
-    sd, lags = newey_west(phi, resid, r, lags=hac_lags, blocks=blocks)
+    cov_ols = sigma**2 * (r_inv @ r_inv.T)
+    cov, lags = newey_west_covariance(phi, resid, r, lags=hac_lags, blocks=blocks)
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    cov.setflags(write=False)
+    cov_ols.setflags(write=False)
     names = PARAMETERS if rest is not None else _SYMMETRIC
     values = dict(zip(names, theta.tolist(), strict=True))
     values.setdefault("coulomb_asymmetry", 0.0)
@@ -401,6 +465,8 @@ def _least_squares(
         std=by_name(sd),
         std_ols=by_name(sd_ols),
         hac_lags=lags,
+        covariance=cov,
+        covariance_ols=cov_ols,
         relative_error=float(np.linalg.norm(resid) / np.linalg.norm(tau)),
         condition_number=float(sv[0] / sv[-1]),
         n_rows=n,

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.linalg
 
-__all__ = ["newey_west", "andrews_lags"]
+__all__ = ["newey_west", "newey_west_covariance", "andrews_lags"]
 
 
 def andrews_lags(scores: np.ndarray) -> int:
@@ -50,7 +50,7 @@ def andrews_lags(scores: np.ndarray) -> int:
     return max(1, min(n - 1, int(np.ceil(1.1447 * (alpha * n) ** (1.0 / 3.0)))))
 
 
-def newey_west(
+def newey_west_covariance(
     phi: np.ndarray,
     resid: np.ndarray,
     r: np.ndarray,
@@ -58,7 +58,7 @@ def newey_west(
     lags: int | None = None,
     blocks: Sequence[int] = (),
 ) -> tuple[np.ndarray, int]:
-    """(standard errors, lags) of least-squares parameters by Newey-West.
+    """(covariance, lags) of least-squares parameters by Newey-West.
 
     Parameters
     ----------
@@ -75,8 +75,8 @@ def newey_west(
 
     Returns
     -------
-    std : ndarray, shape (p,)
-        Standard errors, with the small-sample factor n / (n - p).
+    cov : ndarray, shape (p, p)
+        Covariance, with the small-sample factor n / (n - p).
     lags : int
         The bandwidth used.
     """
@@ -93,4 +93,21 @@ def newey_west(
             gamma = hb[lag:].T @ hb[:-lag]
             s += (1.0 - lag / (L + 1.0)) * (gamma + gamma.T)
     cov = r_inv @ s @ r_inv.T * (n / (n - p))
+    return 0.5 * (cov + cov.T), L
+
+
+def newey_west(
+    phi: np.ndarray,
+    resid: np.ndarray,
+    r: np.ndarray,
+    *,
+    lags: int | None = None,
+    blocks: Sequence[int] = (),
+) -> tuple[np.ndarray, int]:
+    """(standard errors, lags) of least-squares parameters by Newey-West.
+
+    The square roots of the diagonal of :func:`newey_west_covariance` (same
+    parameters), with the small-sample factor n / (n - p).
+    """
+    cov, L = newey_west_covariance(phi, resid, r, lags=lags, blocks=blocks)
     return np.sqrt(np.clip(np.diag(cov), 0.0, None)), L

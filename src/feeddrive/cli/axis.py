@@ -19,8 +19,9 @@ if TYPE_CHECKING:
     from feeddrive.greybox import AxisParameters
 
 
-def parameter_table(result: AxisParameters) -> Table:
-    """The parameters, their standard errors (HAC and textbook) and the filter sweep."""
+def parameter_table(result: AxisParameters, level: float = 0.95) -> Table:
+    """The parameters, their standard errors (HAC and textbook), their intervals at
+    ``level`` (from the HAC covariance) and the filter sweep."""
     from rich.table import Table
 
     from feeddrive.greybox import PARAMETERS, UNITS
@@ -34,6 +35,8 @@ def parameter_table(result: AxisParameters) -> Table:
     swept = "" if sweep is None else f"{min(sweep.cutoff_hz):g}-{max(sweep.cutoff_hz):g} Hz"
     columns = ["parameter", "value", "std", "std %", "std_ols"]
     columns += [f"sweep +- ({swept})"] if sweep is not None else []
+    intervals = {} if result.covariance is None else result.uncertainty(level).intervals
+    columns += [f"{100 * level:g} % interval"] if intervals else []
     for name in [*columns, "unit"]:
         table.add_column(name, justify="left" if name in ("parameter", "unit") else "right")
     for name in PARAMETERS:
@@ -48,6 +51,9 @@ def parameter_table(result: AxisParameters) -> Table:
         if sweep is not None:
             half = sweep.half_range[name]
             row.append("-" if half is None else f"{half:.3g}")
+        if intervals:
+            lo_hi = intervals.get(name)
+            row.append("-" if lo_hi is None else f"[{lo_hi[0]:.5g}, {lo_hi[1]:.5g}]")
         table.add_row(*row, UNITS[name])
     return table
 
@@ -83,6 +89,10 @@ def axis(
         int | None,
         typer.Option("--hac-lags", help="Newey-West bandwidth [rows] (Andrews' rule)."),
     ] = None,
+    level: Annotated[
+        float,
+        typer.Option("--level", help="Confidence level of the intervals, in (0, 1)."),
+    ] = 0.95,
     json_out: Annotated[
         Path | None,
         typer.Option("--json", help="Also write the result as JSON here ('-': stdout)."),
@@ -99,7 +109,10 @@ def axis(
     from rich.console import Console
 
     from feeddrive.greybox import identify_axis
+    from feeddrive.intervals import check_level
     from feeddrive.io import read
+
+    level = check_level(level)
 
     data = read(file, input=force, output=position, time=time, dt=dt)
     if isinstance(data, list):
@@ -109,8 +122,8 @@ def axis(
     err.print(f"axis: {len(data)} samples, dt = {data.dt:g} s, force gain {force_gain:g}")
     result = identify_axis(data, cutoff_hz=cutoff, asymmetric=asymmetric, hac_lags=hac_lags)
     if is_stdout(json_out):
-        write_json(result.to_dict(), json_out)
+        write_json(result.to_dict(level), json_out)
         return
-    Console().print(parameter_table(result))
+    Console().print(parameter_table(result, level))
     if json_out is not None:
-        write_json(result.to_dict(), json_out)
+        write_json(result.to_dict(level), json_out)

@@ -15,7 +15,8 @@ intervals of
 
 ``method="delta"`` (default) propagates the covariance to first order with
 analytic gradients (a simple root z of P moves by dz = -sum_j z^(N-j) dc_j / P'(z));
-its intervals are value +- q sigma, q the normal quantile. ``"monte-carlo"``
+its intervals are value +- q sigma, q the normal quantile (the rule of
+:mod:`feeddrive.intervals`, shared with the greybox axis parameters). ``"monte-carlo"``
 draws ``n_draws`` coefficient vectors from N(theta, covariance) (seeded),
 matches each draw's roots to the nominal ones, and reports the draws'
 standard deviations and central ``level`` percentile intervals.
@@ -38,6 +39,7 @@ from scipy.signal import lfilter
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident.model import PulseTransferFunction
 from feeddrive.ident.regressor import INPUT, OUTPUT, Layout
+from feeddrive.intervals import LevelledResult, check_level, chi2_quantile, normal_quantile
 
 __all__ = [
     "METHODS",
@@ -53,27 +55,6 @@ __all__ = [
 METHODS = ("delta", "monte-carlo")
 #: A root whose imaginary part is below this fraction of its modulus counts as real.
 REAL_TOL = 1e-9
-
-
-def check_level(level: object) -> float:
-    """``level`` as a float if 0 < level < 1, else ParameterError (one line)."""
-    if isinstance(level, bool) or not isinstance(level, int | float) or not 0.0 < level < 1.0:
-        raise ParameterError(f"level == {level!r}, must be in (0, 1), e.g. 0.95")
-    return float(level)
-
-
-def normal_quantile(level: float) -> float:
-    """q with P(|N(0, 1)| <= q) = level (1.96 for 0.95)."""
-    from scipy.stats import norm
-
-    return float(norm.ppf(0.5 + 0.5 * level))
-
-
-def chi2_quantile(level: float, dof: int) -> float:
-    """The chi-square quantile of ``dof`` degrees of freedom at ``level``."""
-    from scipy.stats import chi2
-
-    return float(chi2.ppf(level, dof))
 
 
 @dataclass(frozen=True)
@@ -196,7 +177,7 @@ def default_frequencies(model: PulseTransferFunction) -> np.ndarray:
     return np.geomspace(1e-3 * nyquist, nyquist, 200)
 
 
-class Uncertainty:
+class Uncertainty(LevelledResult):
     """Standard deviations and intervals of the numbers derived from one model.
 
     Build it with :func:`model_uncertainty` (or ``model.uncertainty()``).
@@ -221,6 +202,8 @@ class Uncertainty:
         DC gain B(1)/A(1) [output unit / input unit] and its std.
     a_tilde, a_tilde_std : float
         A-tilde [samples] and its std.
+    covariance : ndarray, shape (p, p)
+        The model's coefficient covariance; ``covariance_method`` its estimate.
     """
 
     def __init__(
@@ -243,11 +226,11 @@ class Uncertainty:
             raise ParameterError(f"method == {method!r}, must be 'delta' or 'monte-carlo'")
         if isinstance(n_draws, bool) or not isinstance(n_draws, int) or n_draws < 10:
             raise ParameterError(f"n_draws == {n_draws!r}, must be an integer >= 10")
-        self.model, self.level, self.method = model, check_level(level), method
+        super().__init__(level)
+        self.model, self.method = model, method
         self.n_draws, self.seed = n_draws, seed
         self.n_step = default_step_length(model) if n_step is None else int(n_step)
         self.f_hz = default_frequencies(model) if f_hz is None else np.asarray(f_hz, dtype=float)
-        self._q = normal_quantile(self.level)
         self._cov = np.asarray(model.covariance, dtype=float)
         self._sa, self._sb = _selection(model)
         self.poles, self.zeros = model.poles, model.zeros
@@ -290,8 +273,8 @@ class Uncertainty:
                 float(f_sd[j]),
                 float(zeta[j]),
                 float(z_sd[j]),
-                (float(f[j] - self._q * f_sd[j]), float(f[j] + self._q * f_sd[j])),
-                (float(zeta[j] - self._q * z_sd[j]), float(zeta[j] + self._q * z_sd[j])),
+                self.interval(f[j], f_sd[j]),
+                self.interval(zeta[j], z_sd[j]),
             )
             for j, i in enumerate(np.flatnonzero(up))
         ]
@@ -369,6 +352,16 @@ class Uncertainty:
 
     # ------------------------------------------------------------ derived
     @property
+    def covariance(self) -> np.ndarray:
+        """The model's coefficient covariance (regressor order)."""
+        return self._cov
+
+    @property
+    def covariance_method(self) -> str | None:  # type: ignore[override]
+        """The model's ``covariance_method`` ("classical", "robust" or None if given)."""
+        return self.model.covariance_method
+
+    @property
     def pole_std(self) -> np.ndarray:
         """(sd_re, sd_im) of each pole, shape (m, 2), aligned with ``poles``."""
         return np.sqrt(np.clip(np.diagonal(self.pole_cov, axis1=1, axis2=2), 0.0, None))
@@ -382,7 +375,7 @@ class Uncertainty:
     def gain_interval(self) -> tuple[float, float]:
         """The ``level`` interval of the DC gain."""
         if self.method == "delta":
-            return (self.gain - self._q * self.gain_std, self.gain + self._q * self.gain_std)
+            return self.interval(self.gain, self.gain_std)
         lo, hi = self._interval(self._gain_draws)
         return float(lo), float(hi)
 
