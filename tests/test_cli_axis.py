@@ -25,6 +25,11 @@ ADDED = {
     "cutoff_hz",
     "decimation",
     "filter_sweep",
+    "interval_level",
+    "intervals",
+    "covariance_parameters",
+    "covariance",
+    "covariance_ols",
 }
 
 
@@ -60,6 +65,20 @@ def test_json_contract_and_table(trace: Path, tmp_path: Path) -> None:
     assert d["coulomb_asymmetry"] == 0.0 and d["std"]["coulomb_asymmetry"] is None
     stdout = CliRunner().invoke(app, [*args, "--json", "-"])
     assert json.loads(stdout.stdout) == d
+    # intervals at the level (default 0.95): value +- 1.96 std, and a column of the table
+    assert d["interval_level"] == 0.95 and d["intervals"]["coulomb_asymmetry"] is None
+    for k in ("mass", "viscous", "coulomb", "offset"):
+        lo, hi = d["intervals"][k]
+        assert lo == pytest.approx(d[k] - 1.959963984540054 * d["std"][k], rel=1e-12)
+        assert hi == pytest.approx(d[k] + 1.959963984540054 * d["std"][k], rel=1e-12)
+    wide = CliRunner().invoke(app, args, env={"COLUMNS": "200"}).stdout
+    lo, hi = d["intervals"]["mass"]
+    assert "95 % interval" in wide and f"[{lo:.5g}, {hi:.5g}]" in wide
+    at99 = CliRunner().invoke(app, [*args, "--level", "0.99", "--json", "-"])
+    d99 = json.loads(at99.stdout)
+    lo, hi = d99["intervals"]["mass"]
+    assert d99["interval_level"] == 0.99
+    assert hi - lo == pytest.approx(2 * 2.5758293035489004 * d["std"]["mass"], rel=1e-12)
 
 
 def test_emps_through_the_cli(tmp_path: Path) -> None:
@@ -91,6 +110,18 @@ def test_errors_are_one_line_and_exit_1(
     err = capsys.readouterr().err.strip().splitlines()
     assert exc.value.code == 1 and len(err) == 1
     assert err[0] == f"feeddrive: error: {trace}: no column 'q'; columns are 't', 'x', 'u'"
+
+
+def test_level_outside_the_unit_interval_is_one_line_and_exit_1(
+    trace: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    argv = ["feeddrive", "axis", str(trace), "--position", "x", "--force", "u", "--level", "1.5"]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit) as exc:
+        main()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 1 and len(err) == 1
+    assert err[0] == "feeddrive: error: level == 1.5, must be in (0, 1), e.g. 0.95"
 
 
 def test_usage_error_exits_2(trace: Path) -> None:
