@@ -6,10 +6,12 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.signal import lfilter
 
 from feeddrive import IOData, ParameterError
-from feeddrive.greybox import PARAMETERS, AxisParameters, identify_axis
+from feeddrive.greybox import PARAMETERS, AxisParameters, _observations, identify_axis
 from feeddrive.ident import ARX
 from feeddrive.intervals import LevelledResult, ParameterUncertainty
 from test_greybox import _axis, _axis_with_rests
@@ -43,6 +45,49 @@ def test_intervals_are_value_plus_minus_z_std(axis: AxisParameters, level, metho
     assert cov.shape == (4, 4) and np.allclose(cov, cov.T, rtol=0, atol=0)
     assert np.all(np.linalg.eigvalsh(cov) > 0)
     assert np.sqrt(np.diag(cov)) == pytest.approx([unc.std[k] for k in unc.names], rel=1e-15)
+
+
+def test_covariances_equal_statsmodels_ols_and_hac_on_the_same_rows() -> None:
+    sm = pytest.importorskip("statsmodels.api")
+    data = _axis()
+    res = identify_axis(data, sweep=None)
+    phi, tau, _ = _observations(data, res.cutoff_hz, res.decimation, res.v_rest)
+    ols = sm.OLS(tau, phi).fit()
+    hac = sm.OLS(tau, phi).fit(
+        cov_type="HAC", cov_kwds={"maxlags": res.hac_lags, "use_correction": True}
+    )
+    assert res.uncertainty(method="classical").covariance == pytest.approx(
+        ols.cov_params(), rel=1e-8
+    )
+    assert res.uncertainty(method="hac").covariance == pytest.approx(hac.cov_params(), rel=1e-8)
+
+
+@given(
+    st.integers(1, 5),
+    st.floats(0.01, 0.999),
+    st.integers(0, 2**32 - 1),
+)
+def test_any_covariance_gives_symmetric_intervals_of_width_2_q_std(p, level, seed) -> None:
+    rng = np.random.default_rng(seed)
+    root = rng.standard_normal((p, p))
+    cov = root @ root.T + 1e-6 * np.eye(p)
+    names = [f"x{i}" for i in range(p)]
+    values = rng.normal(0, 100, p)
+    unc = ParameterUncertainty(names, values, cov, "classical", level)
+    for name, value in zip(names, values, strict=True):
+        lo, hi = unc.intervals[name]
+        assert lo <= value <= hi
+        assert (lo + hi) / 2 == pytest.approx(value, rel=1e-12, abs=1e-9)
+        assert hi - lo == pytest.approx(2 * unc.quantile * unc.std[name], rel=1e-9, abs=1e-12)
+    back = ParameterUncertainty.from_dict(json.loads(json.dumps(unc.to_dict())))
+    assert back.to_dict() == unc.to_dict()
+
+
+def test_mismatched_names_values_and_covariance_are_errors() -> None:
+    with pytest.raises(ParameterError, match="do not match"):
+        ParameterUncertainty(["a", "b"], [1.0, 2.0], np.eye(3), "hac")
+    with pytest.raises(ParameterError, match="do not match"):
+        ParameterUncertainty(["a", "b"], [1.0], np.eye(2), "hac")
 
 
 def test_hac_std_is_exactly_the_field_std(axis: AxisParameters) -> None:
