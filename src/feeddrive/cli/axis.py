@@ -91,7 +91,7 @@ def axis(
     ] = None,
     level: Annotated[
         float,
-        typer.Option("--level", help="Confidence level of the intervals, in (0, 1)."),
+        typer.Option("--level", help="Confidence level of the intervals [-], in (0, 1)."),
     ] = 0.95,
     json_out: Annotated[
         Path | None,
