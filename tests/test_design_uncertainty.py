@@ -8,8 +8,6 @@ import shlex
 
 import numpy as np
 import pytest
-from test_cli_design import _run_cli, identify_step, runner
-from test_design_controller import velocity_model
 
 from feeddrive.cli._app import app
 from feeddrive.design import design_plant, state_feedback
@@ -22,6 +20,8 @@ from feeddrive.design.identified import (
 from feeddrive.design.result import design_and_verify
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident.regressor import Layout
+from test_cli_design import _run_cli, identify_step, runner
+from test_design_controller import velocity_model
 
 RUNS = 12
 

@@ -72,7 +72,9 @@ def test_identify_stores_the_std_of_every_record(tmp_path: Path) -> None:
     frame = store.frame()
     store.close()
     assert len(frame) == 4
-    for path, std in zip(sorted(map(str, paths)), frame.sort_values("path")["resonance_std"]):
+    for path, std in zip(
+        sorted(map(str, paths)), frame.sort_values("path")["resonance_std"], strict=True
+    ):
         assert std == pytest.approx(daily.analyse(path)["resonance_std"], rel=1e-12)
 
 

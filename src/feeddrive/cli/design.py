@@ -85,7 +85,6 @@ def result_drive(result: IdentificationResult) -> FeedDrive:
 
 def _cell(value: str | float | int | None) -> str:
     from rich.markup import escape
-    import numpy as np
 
     from feeddrive.report.html import format_number
 
@@ -198,14 +197,13 @@ def design(
     """
     import numpy as np
     from rich.console import Console
+    from rich.markup import escape
     from rich.progress import Progress
 
-    from rich.markup import escape
-
     from feeddrive.design import DesignSpec, DesignWarning
-    from feeddrive.report.design import design_sections
     from feeddrive.design.result import design_and_verify
     from feeddrive.report import write_page
+    from feeddrive.report.design import design_sections
     from feeddrive.report.result import load_result
 
     if monte_carlo < 0:

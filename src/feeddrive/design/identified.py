@@ -25,7 +25,7 @@ import numpy as np
 
 from feeddrive.design.analysis import margins
 from feeddrive.design.controller import DigitalController
-from feeddrive.design.verify import RAMP_SPEED, SETTLE_BAND, MonteCarlo, _last_quarter, _settling
+from feeddrive.design.verify import RAMP_SPEED, SETTLE_BAND, MonteCarlo, last_quarter, settling_time
 from feeddrive.exceptions import ParameterError
 from feeddrive.ident.model import PulseTransferFunction
 
@@ -113,8 +113,8 @@ def model_figures(controller: DigitalController) -> ModelFigures:
     m = margins(controller, MARGIN_POINTS)
     return ModelFigures(
         max(0.0, float(np.max(x_s) - STEP)) / STEP,
-        _settling(t, x_s.ravel() - STEP, SETTLE_BAND * STEP, 0.0),
-        float(np.mean(_last_quarter((ramp - x_r).ravel()))),
+        settling_time(t, x_s.ravel() - STEP, SETTLE_BAND * STEP, 0.0),
+        float(np.mean(last_quarter((ramp - x_r).ravel()))),
         m.gain_margin,
         m.phase_margin,
         m.sensitivity_peak,

@@ -109,11 +109,12 @@ class Verification:
     records: dict[str, SimRecord] = field(repr=False)
 
 
-def _last_quarter(x: np.ndarray) -> np.ndarray:
+def last_quarter(x: np.ndarray) -> np.ndarray:
+    """The last quarter of a record (at least two samples): its steady part."""
     return x[-max(2, x.size // 4) :]
 
 
-def _settling(t: np.ndarray, err: np.ndarray, band: float, start: float) -> float:
+def settling_time(t: np.ndarray, err: np.ndarray, band: float, start: float) -> float:
     """Time from ``start`` [s] until ``|err|`` stays within ``band``; inf if it never does."""
     outside = np.flatnonzero(np.abs(err) > band)
     if outside.size == 0:
@@ -173,22 +174,24 @@ def verify(
     )
 
     overshoot = max(0.0, float(np.max(x_s) - step_size)) / step_size if bounded else math.inf
-    settling = _settling(t, x_s - step_size, SETTLE_BAND * step_size, 0.0) if bounded else math.inf
-    following = float(np.mean(_last_quarter(e_r))) if bounded else math.inf
+    settling = (
+        settling_time(t, x_s - step_size, SETTLE_BAND * step_size, 0.0) if bounded else math.inf
+    )
+    following = float(np.mean(last_quarter(e_r))) if bounded else math.inf
     after = t >= LOAD_START
     peak = float(np.max(np.abs(x_l[after]))) if bounded else math.inf
-    final = float(np.mean(_last_quarter(x_l)))
+    final = float(np.mean(last_quarter(x_l)))
     recovery = (
-        _settling(t[after], x_l[after] - final, RECOVERY_BAND * peak, LOAD_START)
+        settling_time(t[after], x_l[after] - final, RECOVERY_BAND * peak, LOAD_START)
         if bounded
         else math.inf
     )
     stiffness = (LOAD / abs(final) if final != 0.0 else math.inf) if bounded else math.nan
     q = max(2, e_r.size // 4)
     settled = bounded and (
-        np.ptp(_last_quarter(x_s)) < STEADY_BAND * step_size
+        np.ptp(last_quarter(x_s)) < STEADY_BAND * step_size
         and np.std(e_r[-q:]) <= GROWTH * np.std(e_r[-2 * q : -q]) + STEADY_BAND * step_size
-        and np.ptp(_last_quarter(x_l)) < STEADY_BAND * peak
+        and np.ptp(last_quarter(x_l)) < STEADY_BAND * peak
     )
     figures = Figures(overshoot, settling, following, peak, recovery, stiffness, settled)
     return Verification(figures, {"step": step, "ramp": ramp, "load": load})

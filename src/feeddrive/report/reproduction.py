@@ -40,13 +40,13 @@ from feeddrive.paper import (
     printed_table,
 )
 from feeddrive.plot import Plot, plot_residuals, plot_response
-from feeddrive.report.design import design_sections
 from feeddrive.report.accuracy import (
     AccuracyStudy,
     accuracy_sections,
     accuracy_study,
     phase_verdict,
 )
+from feeddrive.report.design import design_sections
 from feeddrive.report.html import Section, Table, write_page
 from feeddrive.report.sections import (
     image,
