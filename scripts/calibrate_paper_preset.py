@@ -182,6 +182,7 @@ BOUNDS = {
     "Fc": (50.0, 400.0),
     "R": (0.2, 1.2),
     "line_voltage": (100.0, 340.0),
+    "reactor_inductance": (0.01, 0.1),
 }
 
 
@@ -221,10 +222,18 @@ def cost(z: np.ndarray, amplifier: str = PAPER_AMPLIFIER, rect_weight: float = 1
     for name in PULSES:
         weight = rect_weight if name == "rect" else 1.0
         c += weight * max(0.0, np.log(r[name] / 0.15)) ** 2 + 0.3 * r[f"{name}_wrong"]
-    c += max(0.0, np.log(r["rest_drift"] / REST_DRIFT)) ** 2
+    c += max(0.0, np.log(max(r["rest_drift"], 1e-12) / REST_DRIFT)) ** 2
     c += 10 * (max(0.0, r["re_4ms"] + 0.5) ** 2 + max(0.0, r["re_8ms"] + 0.5) ** 2)
     c = float(c)
     return c if np.isfinite(c) else 1e3
+
+
+def _progress(z: np.ndarray, t0: float) -> float:
+    """Print the generation's best (so that a search stopped early leaves its point); the
+    seconds since ``t0``."""
+    named = {k: float(v) for k, v in zip(BOUNDS, np.exp(z), strict=True)}
+    print(f"{time.time() - t0:.0f} s", json.dumps(named), flush=True)
+    return time.time() - t0
 
 
 def search(
@@ -247,7 +256,7 @@ def search(
         x0=x0,
         mutation=(0.5, 1.0),
         recombination=0.7,
-        callback=lambda xk, convergence=None: time.time() - t0 > seconds,
+        callback=lambda xk, convergence=None: _progress(xk, t0) > seconds,
     )
     print(
         "cost",

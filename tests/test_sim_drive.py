@@ -188,17 +188,6 @@ def test_circulating_current_converter_agrees_with_solve_ivp(ccm, kind):
     assert np.max(np.abs(rec["x_p"] - ref["x_p"])) / np.max(np.abs(ref["x_p"])) < 1e-4
 
 
-def test_circulating_current_converter_conducts_both_ways(ccm):
-    """The fired pair carries the current through zero: after the first firing it never
-    stops (a circulating-current-free bridge would hold it at zero between pulses)."""
-    rec = ccm.simulate(vrv=signals.step(0.05), dt=1e-4, duration=0.1)
-    i = rec["i_a"][rec.t > 0.02]
-    assert i.min() < -1.0 and i.max() > 1.0
-    assert np.count_nonzero(i == 0.0) == 0
-    scr = FeedDrive(ccm.params).simulate(vrv=signals.step(0.05), dt=1e-4, duration=0.1)
-    assert np.count_nonzero(scr["i_a"][scr.t > 0.02] == 0.0) > 0  # extinction in the SCR model
-
-
 def test_unknown_amplifier_is_named():
     with pytest.raises(ParameterError, match="'scr', 'ccm', 'ideal'"):
         FeedDrive(amplifier="pwm")
@@ -214,31 +203,3 @@ def test_a_load_present_from_the_start_breaks_the_slide_away():
     np.testing.assert_allclose(const["x_p"], step["x_p"], rtol=0, atol=1e-9)
     ref = reference_simulate(drive, fl=10230.0, dt=DT, samples=N, rtol=1e-9)
     assert np.max(np.abs(const["x_p"] - ref["x_p"])) < 1e-4 * np.max(np.abs(ref["x_p"]))
-
-
-@pytest.mark.parametrize("line_phase", [0.0, 1.0, 2.0, 4.0])
-def test_circulating_current_converter_starts_in_its_running_ripple(line_phase):
-    """At rest with zero command the converter fires at 90 deg and its current ripples
-    about zero; the simulation starts in that ripple (the converter already running), so
-    the current over the first half-cycles has zero mean and repeats every half-cycle."""
-    from feeddrive.sim.equations import initial_state
-
-    drive = FeedDrive.paper()
-    p = drive.params
-    x, mode = initial_state(tuple(p.to_array()), drive.options(line_phase))
-    half = 1.0 / (2.0 * p.line_frequency)
-    # the bridge alone (motor held: no back emf) over one half-cycle from the start state
-    t = np.linspace(0.0, half, 4001)
-    theta = line_phase + 2.0 * np.pi * p.line_frequency * t
-    psi = np.mod(theta, np.pi)
-    k = np.floor(theta / np.pi) - (psi < np.pi / 2)  # the half-cycle whose pair conducts
-    v = p.line_voltage * np.where(k % 2 == 0, 1.0, -1.0) * np.sin(theta)
-    i = np.empty_like(t)
-    i[0] = x[0]
-    for j in range(t.size - 1):  # exact step of L di/dt = v - R i with v linear in the step
-        h, a = t[j + 1] - t[j], p.R / p.La
-        v_mid = 0.5 * (v[j] + v[j + 1])
-        i[j + 1] = i[j] * np.exp(-a * h) + v_mid / p.R * (1.0 - np.exp(-a * h))
-    assert mode[0] == 1  # conducting
-    assert i[-1] == pytest.approx(i[0], abs=0.02 * np.ptp(i))  # periodic
-    assert abs(np.mean(i)) < 0.01 * np.ptp(i)  # zero mean

@@ -136,7 +136,9 @@ class FeedDrive:
         args = []
         for s in sigs:
             args += [s.t, s.v, float(s.tail_slope)]
-        integrate(x, mode, p, opts, 0.0, t_out, breaks, *args, self.h_max, out)
+        # room for every event: at most a few per bridge and line half-cycle, and per breakpoint
+        log = np.empty((int(t_end * self.params.line_frequency * 16) + 8 * breaks.size + 64, 2))
+        _, count = integrate(x, mode, p, opts, 0.0, t_out, breaks, *args, self.h_max, out, log)
         columns = {name: out[:, j].copy() for j, name in enumerate(OUTPUT_COLUMNS)}
         pr = self.params
         level = np.clip(columns["v_c"] / pr.v_ref, math.cos(pr.alpha_max), math.cos(pr.alpha_min))
@@ -147,7 +149,14 @@ class FeedDrive:
             "position_loop": position_loop,
             "h_max": self.h_max,
         }
-        return SimRecord(t=t_out, columns=columns, dt=float(dt), params=pr, experiment=experiment)
+        return SimRecord(
+            t=t_out,
+            columns=columns,
+            dt=float(dt),
+            params=pr,
+            experiment=experiment,
+            events=log[: min(count, log.shape[0])].copy(),
+        )
 
     @staticmethod
     def _check_experiment(

@@ -1,16 +1,22 @@
 """The drive's equations as compiled functions shared by the integrator and its reference.
 
-A hybrid system: seven continuous states and a discrete mode.
+A hybrid system: eight continuous states and a discrete mode.
 
-States ``x`` (SI): armature current i [A], motor angle theta [rad], motor speed
-omega [rad/s], slide position x_p [m], slide velocity v_p [m/s], and the lag
-and lead compensator states z1, z2 [V].
+States ``x`` (SI): armature (load) current i [A], motor angle theta [rad], motor
+speed omega [rad/s], slide position x_p [m], slide velocity v_p [m/s], the lag
+and lead compensator states z1, z2 [V], and the sum of the two bridges' currents
+s = i_P + i_N [A] of the circulating-current converter (zero otherwise).
 
 Mode ``mode`` (integers): conducting (0/1), bank (+1 positive, -1 negative
 converter), pair (+1: output +v_line, -1: output -v_line), armed (gate pulse on
 for the rest of the half-cycle), fired (this half-cycle's pulse given),
 friction (0 stuck, +1/-1 slipping in that direction, 2 no friction), half
-(index k of the line half-cycle: line angle in [k pi, (k + 1) pi)).
+(index k of the line half-cycle: line angle in [k pi, (k + 1) pi)), and the
+side of its limit the compensator's output (``M_SAT``) and the current
+(``M_LIM``) are on (+1/-1 beyond, 0 within): events at their edges end a step
+where the control law has a kink, and change nothing else. The
+circulating-current converter's positive bridge P uses the first five; its
+negative bridge N has its own conducting, pair, armed and fired entries.
 
 Inputs are piecewise linear: on the current segment input j is
 ``u0[j] + u1[j] * t`` (j = 0: V_rv [V], 1: F_L [N], 2: x_r [m]). The
@@ -43,6 +49,7 @@ P_AMAX = _P["alpha_max"]
 P_DB = _P["bank_deadband"]
 P_ILIM = _P["current_limit"]
 P_ILIMG = _P["current_limit_gain"]
+P_LC = _P["reactor_inductance"]
 P_R = _P["R"]
 P_LA = _P["La"]
 P_KT = _P["Kt"]
@@ -65,18 +72,37 @@ P_KE = _P["Ke"]
 P_KC = _P["Kc"]
 
 # options: line phase at t = 0 [rad], ideal amplifier (0/1), position loop closed (0/1),
-# circulating-current converter (0/1: the fired pair conducts both ways, no extinction)
+# circulating-current dual converter (0/1: two bridges, alpha_P + alpha_N = pi)
 O_PHASE, O_IDEAL, O_CLOSED, O_CCM = 0, 1, 2, 3
 
-X_I, X_TH, X_W, X_XP, X_VP, X_Z1, X_Z2 = range(7)
-N_STATES = 7
+X_I, X_TH, X_W, X_XP, X_VP, X_Z1, X_Z2, X_S = range(8)
+N_STATES = 8
 
 M_COND, M_BANK, M_PAIR, M_ARMED, M_FIRED, M_FRIC, M_HALF = range(7)
-N_MODES = 7
+M_COND_N, M_PAIR_N, M_ARMED_N, M_FIRED_N = range(7, 11)
+M_SAT, M_LIM = 11, 12  # which side of +/-v_ref the compensator is, of +/-current_limit i is
+N_MODES = 13
 FRIC_STUCK, FRIC_FREE = 0, 2
 
 EV_FIRE, EV_EXTINCT, EV_TURNON, EV_STOP, EV_BREAKAWAY = range(5)
-N_EVENTS = 5
+EV_FIRE_N, EV_EXTINCT_N, EV_TURNON_N = range(5, 8)
+EV_SAT, EV_LIM = 8, 9  # a limit's edge crossed: ends the step there (the control law's kinks)
+N_EVENTS = 10
+#: the firing events (level-triggered)
+FIRING_EVENTS = (EV_FIRE, EV_FIRE_N)
+#: names of the events, by index
+EVENT_NAMES = (
+    "fire",
+    "extinction",
+    "turn_on",
+    "stop",
+    "breakaway",
+    "fire_n",
+    "extinction_n",
+    "turn_on_n",
+    "saturation_edge",
+    "current_limit_edge",
+)
 
 _jit = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -94,28 +120,36 @@ def reference_voltage(
 
 
 @_jit
-def velocity_error_and_lag(
+def compensator(
     t: float, x: np.ndarray, p: tuple, opts: tuple, u0: tuple, u1: tuple
-) -> tuple[float, float]:
-    """Velocity-loop error e = V_rv - Ktac omega [V] and the lag stage's output [V]."""
+) -> tuple[float, float, float]:
+    """Velocity-loop error e = V_rv - Ktac omega [V], the lag stage's output [V] and the
+    compensator's output Kv * lead before any limit [V]."""
     e = reference_voltage(t, x, p, opts, u0, u1) - p[P_KTAC] * x[X_W]
     r1 = p[P_TAU1] / p[P_TAU2]
-    return e, r1 * e + (1.0 - r1) * x[X_Z1]
+    lag = r1 * e + (1.0 - r1) * x[X_Z1]
+    r3 = p[P_TAU3] / p[P_TAU4]
+    return e, lag, p[P_KV] * (r3 * lag + (1.0 - r3) * x[X_Z2])
+
+
+@_jit
+def current_excess(x: np.ndarray, p: tuple) -> float:
+    """Armature current beyond +/-``current_limit`` [A] (signed; zero within the limit)."""
+    i = x[X_I]
+    if i > p[P_ILIM]:
+        return i - p[P_ILIM]
+    if i < -p[P_ILIM]:
+        return i + p[P_ILIM]
+    return 0.0
 
 
 @_jit
 def control_voltage(t: float, x: np.ndarray, p: tuple, opts: tuple, u0: tuple, u1: tuple) -> float:
-    """SCR control voltage V_c [V]: compensator output with current-limit foldback."""
-    lag = velocity_error_and_lag(t, x, p, opts, u0, u1)[1]
-    r3 = p[P_TAU3] / p[P_TAU4]
-    lead = r3 * lag + (1.0 - r3) * x[X_Z2]
-    vc = p[P_KV] * lead
-    i = x[X_I]
-    if i > p[P_ILIM]:
-        vc -= p[P_ILIMG] * (i - p[P_ILIM])
-    elif i < -p[P_ILIM]:
-        vc -= p[P_ILIMG] * (i + p[P_ILIM])
-    return vc
+    """SCR control voltage V_c [V]: the compensator's output clamped to +/-v_ref (the
+    firing range), then folded back by the current beyond the limit."""
+    vc = compensator(t, x, p, opts, u0, u1)[2]
+    vc = min(max(vc, -p[P_VREF]), p[P_VREF])
+    return vc - p[P_ILIMG] * current_excess(x, p)
 
 
 @_jit
@@ -141,6 +175,40 @@ def timing_cosine(t: float, mode: np.ndarray, p: tuple, opts: tuple) -> float:
 
 
 @_jit
+def dual_load_current_rates(
+    x: np.ndarray, mode: np.ndarray, p: tuple, opts: tuple, t: float
+) -> tuple[float, float]:
+    """Circulating-current converter: di/dt of the load current and ds/dt of s = i_P + i_N
+    [A/s]. Each bridge feeds the load node through a reactor L_c; with both conducting
+    the load sees their mean (v_P + v_N) / 2 through L_c / 2 and the circulating
+    current is driven by v_P - v_N; with one conducting the load sees that bridge
+    through L_c. v_N is the negative bridge's voltage as the load sees it."""
+    cp, cn = mode[M_COND] == 1, mode[M_COND_N] == 1
+    vl = line_voltage(t, p, opts)
+    vp, vn = mode[M_PAIR] * vl, mode[M_PAIR_N] * vl
+    back = p[P_R] * x[X_I] + p[P_KB] * x[X_W]
+    lc = p[P_LC]
+    if cp and cn:
+        return (0.5 * (vp + vn) - back) / (p[P_LA] + 0.5 * lc), (vp - vn) / lc
+    if cp:
+        di = (vp - back) / (p[P_LA] + lc)
+        return di, di
+    if cn:
+        di = (vn - back) / (p[P_LA] + lc)
+        return di, -di
+    return 0.0, 0.0
+
+
+@_jit
+def dual_blocked_load_voltage(x: np.ndarray, mode: np.ndarray, other_v: float, p: tuple) -> float:
+    """Load-node voltage [V] seen by a blocked bridge of the circulating-current converter:
+    through the other bridge (voltage ``other_v``) if that one conducts, else the back emf."""
+    back = p[P_R] * x[X_I] + p[P_KB] * x[X_W]
+    la, lc = p[P_LA], p[P_LC]
+    return (la * other_v + lc * back) / (la + lc)
+
+
+@_jit
 def armature_voltage(
     t: float,
     x: np.ndarray,
@@ -150,9 +218,13 @@ def armature_voltage(
     u0: tuple,
     u1: tuple,
 ) -> float:
-    """Armature terminal voltage [V]: bridge output while conducting, else the back emf."""
+    """Armature terminal voltage [V]: the converter's output while it conducts, else the
+    back emf (the circulating-current converter: the load node behind its reactors)."""
     if opts[O_IDEAL] != 0.0:
         return p[P_VLINE] * 2.0 / math.pi / p[P_VREF] * control_voltage(t, x, p, opts, u0, u1)
+    if opts[O_CCM] != 0.0:
+        di = dual_load_current_rates(x, mode, p, opts, t)[0]
+        return p[P_LA] * di + p[P_R] * x[X_I] + p[P_KB] * x[X_W]
     if mode[M_COND] == 1:
         return mode[M_PAIR] * line_voltage(t, p, opts)
     return p[P_KB] * x[X_W]
@@ -175,12 +247,30 @@ def rhs(
     u1: tuple,
     dx: np.ndarray,
 ) -> None:
-    """Time derivative of the state in the current mode, written into ``dx``."""
+    """Time derivative of the state in the current mode, written into ``dx``.
+
+    Anti-windup by back-calculation, while a limit acts (the compensator's output
+    beyond +/-v_ref, the current beyond its limit): with d = V_c - Kv * lead the
+    shortfall of the limited control voltage, the lead
+    stage is fed the lag output that would give V_c (lag + d / (Kv r3)), and the lag
+    state is pulled by d / (Kv r3 (1 - r1) tau4), so that the compensator's output
+    tracks V_c within about tau4 instead of running away. The correction is zero at
+    the limits' edges, so the right-hand side stays continuous (no event: a state
+    that slides along a limit's edge would switch an event without end).
+    """
     alpha_r = p[P_LEAD] / (2.0 * math.pi)
-    e, lag = velocity_error_and_lag(t, x, p, opts, u0, u1)
-    dx[X_Z1] = (e - x[X_Z1]) / p[P_TAU2]
-    dx[X_Z2] = (lag - x[X_Z2]) / p[P_TAU4]
-    if opts[O_IDEAL] != 0.0 or mode[M_COND] == 1:
+    e, lag, vc_raw = compensator(t, x, p, opts, u0, u1)
+    vc = min(max(vc_raw, -p[P_VREF]), p[P_VREF]) - p[P_ILIMG] * current_excess(x, p)
+    short = vc - vc_raw
+    r1, r3 = p[P_TAU1] / p[P_TAU2], p[P_TAU3] / p[P_TAU4]
+    dz1 = (e - x[X_Z1]) / p[P_TAU2] + short / (p[P_KV] * r3 * (1.0 - r1) * p[P_TAU4])
+    dz2 = (lag + short / (p[P_KV] * r3) - x[X_Z2]) / p[P_TAU4]
+    dx[X_Z1] = dz1
+    dx[X_Z2] = dz2
+    dx[X_S] = 0.0
+    if opts[O_IDEAL] == 0.0 and opts[O_CCM] != 0.0:
+        dx[X_I], dx[X_S] = dual_load_current_rates(x, mode, p, opts, t)
+    elif opts[O_IDEAL] != 0.0 or mode[M_COND] == 1:
         va = armature_voltage(t, x, mode, p, opts, u0, u1)
         dx[X_I] = (va - p[P_R] * x[X_I] - p[P_KB] * x[X_W]) / p[P_LA]
     else:
@@ -209,6 +299,37 @@ def slide_net_force(t: float, x: np.ndarray, p: tuple, u0: tuple, u1: tuple) -> 
 
 
 @_jit
+def _dual_events(t: float, x: np.ndarray, mode: np.ndarray, p: tuple, opts: tuple, vc: float, g):
+    """The circulating-current converter's firing, extinction and turn-on functions.
+
+    Bridge P fires when the timing wave falls to cos(alpha_P) = firing_level(V_c); bridge
+    N at alpha_N = pi - alpha_P, where it falls to -cos(alpha_P). A bridge conducts
+    while its current i_P = (s + i) / 2 or i_N = (s - i) / 2 is positive; a blocked,
+    gated bridge turns on when forward-biased.
+    """
+    level = firing_level(vc, 1, p)
+    cosine = timing_cosine(t, mode, p, opts)
+    if mode[M_FIRED] == 0:
+        g[EV_FIRE] = cosine - level
+    if mode[M_FIRED_N] == 0:
+        g[EV_FIRE_N] = cosine + level
+    vl = line_voltage(t, p, opts)
+    vp, vn = mode[M_PAIR] * vl, mode[M_PAIR_N] * vl
+    cp, cn = mode[M_COND] == 1, mode[M_COND_N] == 1
+    back = p[P_R] * x[X_I] + p[P_KB] * x[X_W]
+    if cp:
+        g[EV_EXTINCT] = 0.5 * (x[X_S] + x[X_I])
+    elif mode[M_ARMED] == 1:
+        node = dual_blocked_load_voltage(x, mode, vn, p) if cn else back
+        g[EV_TURNON] = node - vp
+    if cn:
+        g[EV_EXTINCT_N] = 0.5 * (x[X_S] - x[X_I])
+    elif mode[M_ARMED_N] == 1:
+        node = dual_blocked_load_voltage(x, mode, vp, p) if cp else back
+        g[EV_TURNON_N] = vn - node
+
+
+@_jit
 def events(
     t: float,
     x: np.ndarray,
@@ -222,26 +343,37 @@ def events(
     """Event functions of the current mode into ``g`` (event: g falls to <= 0; NaN: inactive)."""
     for j in range(N_EVENTS):
         g[j] = np.nan
+    vc_raw = compensator(t, x, p, opts, u0, u1)[2]
+    if mode[M_SAT] == 0:
+        g[EV_SAT] = p[P_VREF] - abs(vc_raw)
+    else:
+        g[EV_SAT] = mode[M_SAT] * vc_raw - p[P_VREF]
+    if mode[M_LIM] == 0:
+        g[EV_LIM] = p[P_ILIM] - abs(x[X_I])
+    else:
+        g[EV_LIM] = mode[M_LIM] * x[X_I] - p[P_ILIM]
     if opts[O_IDEAL] == 0.0:
-        ccm = opts[O_CCM] != 0.0
         vc = control_voltage(t, x, p, opts, u0, u1)
-        if mode[M_FIRED] == 0:
-            if mode[M_COND] == 1 or ccm:  # a circulating-current converter keeps bank 1
-                g[EV_FIRE] = timing_cosine(t, mode, p, opts) - firing_level(vc, mode[M_BANK], p)
-            else:
-                bank = 1 if vc >= 0.0 else -1
-                g[EV_FIRE] = max(
-                    timing_cosine(t, mode, p, opts) - firing_level(vc, bank, p),
-                    (p[P_DB] - abs(vc)) / p[P_VREF],
+        if opts[O_CCM] != 0.0:
+            _dual_events(t, x, mode, p, opts, vc, g)
+        else:
+            if mode[M_FIRED] == 0:
+                if mode[M_COND] == 1:
+                    g[EV_FIRE] = timing_cosine(t, mode, p, opts) - firing_level(
+                        vc, mode[M_BANK], p
+                    )
+                else:
+                    bank = 1 if vc >= 0.0 else -1
+                    g[EV_FIRE] = max(
+                        timing_cosine(t, mode, p, opts) - firing_level(vc, bank, p),
+                        (p[P_DB] - abs(vc)) / p[P_VREF],
+                    )
+            if mode[M_COND] == 1:
+                g[EV_EXTINCT] = mode[M_BANK] * x[X_I]
+            elif mode[M_ARMED] == 1:
+                g[EV_TURNON] = -mode[M_BANK] * (
+                    mode[M_PAIR] * line_voltage(t, p, opts) - p[P_KB] * x[X_W]
                 )
-        if ccm:
-            pass  # current flows both ways: no extinction, no turn-on
-        elif mode[M_COND] == 1:
-            g[EV_EXTINCT] = mode[M_BANK] * x[X_I]
-        elif mode[M_ARMED] == 1:
-            g[EV_TURNON] = -mode[M_BANK] * (
-                mode[M_PAIR] * line_voltage(t, p, opts) - p[P_KB] * x[X_W]
-            )
     fric = mode[M_FRIC]
     if fric == FRIC_STUCK:
         g[EV_BREAKAWAY] = p[P_FS] - abs(slide_net_force(t, x, p, u0, u1))
@@ -257,10 +389,12 @@ def half_cycle_end(mode: np.ndarray, p: tuple, opts: tuple) -> float:
 
 @_jit
 def start_half_cycle(mode: np.ndarray) -> None:
-    """A new line half-cycle: the gate pulse ends, the next firing is free."""
+    """A new line half-cycle: the gate pulses end, the next firings are free."""
     mode[M_HALF] += 1
     mode[M_FIRED] = 0
     mode[M_ARMED] = 0
+    mode[M_FIRED_N] = 0
+    mode[M_ARMED_N] = 0
 
 
 @_jit
@@ -268,6 +402,34 @@ def forward_biased(t: float, x: np.ndarray, mode: np.ndarray, p: tuple, opts: tu
     """True where the armed pair's voltage would drive current in its bank's direction."""
     v = mode[M_PAIR] * line_voltage(t, p, opts) - p[P_KB] * x[X_W]
     return mode[M_BANK] * v > 0.0
+
+
+@_jit
+def _dual_apply(ev: int, t: float, x: np.ndarray, mode: np.ndarray, p: tuple, opts: tuple):
+    h = 1 if mode[M_HALF] % 2 == 0 else -1
+    g = np.full(N_EVENTS, np.nan)
+    if ev == EV_FIRE or ev == EV_FIRE_N:
+        if ev == EV_FIRE:
+            mode[M_PAIR], mode[M_FIRED], mode[M_ARMED] = h, 1, 1
+        else:
+            mode[M_PAIR_N], mode[M_FIRED_N], mode[M_ARMED_N] = -h, 1, 1
+        # the gated bridge conducts at once if forward-biased (else it waits: turn-on)
+        _dual_events(t, x, mode, p, opts, 0.0, g)
+        if ev == EV_FIRE and mode[M_COND] == 0 and g[EV_TURNON] < 0.0:
+            mode[M_COND] = 1
+        if ev == EV_FIRE_N and mode[M_COND_N] == 0 and g[EV_TURNON_N] < 0.0:
+            mode[M_COND_N] = 1
+    elif ev == EV_EXTINCT or ev == EV_EXTINCT_N:
+        mode[M_COND if ev == EV_EXTINCT else M_COND_N] = 0
+        if mode[M_COND] == 0 and mode[M_COND_N] == 0:
+            x[X_I] = 0.0
+            x[X_S] = 0.0
+        else:  # the blocked bridge's current is exactly zero
+            x[X_S] = abs(x[X_I])
+    elif ev == EV_TURNON:
+        mode[M_COND] = 1
+    elif ev == EV_TURNON_N:
+        mode[M_COND_N] = 1
 
 
 @_jit
@@ -282,23 +444,11 @@ def apply_event(
     u1: tuple,
 ) -> None:
     """Change the mode (and clip the state) for event ``ev`` happening at ``t``."""
-    if ev == EV_FIRE:
-        ccm = opts[O_CCM] != 0.0
-        if mode[M_COND] == 0 and not ccm:
-            vc = control_voltage(t, x, p, opts, u0, u1)
-            mode[M_BANK] = 1 if vc >= 0.0 else -1
-        h = 1 if mode[M_HALF] % 2 == 0 else -1
-        mode[M_PAIR] = mode[M_BANK] * h
-        mode[M_FIRED] = 1
-        mode[M_ARMED] = 1
-        if mode[M_COND] == 0 and (ccm or forward_biased(t, x, mode, p, opts)):
-            mode[M_COND] = 1
-    elif ev == EV_EXTINCT:
-        mode[M_COND] = 0
-        x[X_I] = 0.0
-    elif ev == EV_TURNON:
-        mode[M_COND] = 1
-        x[X_I] = 0.0
+    if ev == EV_SAT:
+        vc_raw = compensator(t, x, p, opts, u0, u1)[2]
+        mode[M_SAT] = 0 if abs(vc_raw) < p[P_VREF] else (1 if vc_raw > 0.0 else -1)
+    elif ev == EV_LIM:
+        mode[M_LIM] = 0 if abs(x[X_I]) < p[P_ILIM] else (1 if x[X_I] > 0.0 else -1)
     elif ev == EV_STOP:
         x[X_VP] = 0.0
         fnet = slide_net_force(t, x, p, u0, u1)
@@ -309,40 +459,55 @@ def apply_event(
     elif ev == EV_BREAKAWAY:
         fnet = slide_net_force(t, x, p, u0, u1)
         mode[M_FRIC] = 1 if fnet > 0.0 else -1
+    elif opts[O_CCM] != 0.0:
+        _dual_apply(ev, t, x, mode, p, opts)
+    elif ev == EV_FIRE:
+        if mode[M_COND] == 0:
+            vc = control_voltage(t, x, p, opts, u0, u1)
+            mode[M_BANK] = 1 if vc >= 0.0 else -1
+        h = 1 if mode[M_HALF] % 2 == 0 else -1
+        mode[M_PAIR] = mode[M_BANK] * h
+        mode[M_FIRED] = 1
+        mode[M_ARMED] = 1
+        if mode[M_COND] == 0 and forward_biased(t, x, mode, p, opts):
+            mode[M_COND] = 1
+    elif ev == EV_EXTINCT:
+        mode[M_COND] = 0
+        x[X_I] = 0.0
+    elif ev == EV_TURNON:
+        mode[M_COND] = 1
+        x[X_I] = 0.0
 
 
 def initial_state(p: tuple, opts: tuple) -> tuple[np.ndarray, np.ndarray]:
     """State and mode of a drive at rest at t = 0, slide stuck (or free without friction).
 
-    The circulating-current converter is already running: at rest it fires at the
-    angle alpha0 of zero command (90 deg within the usual limits) and its current is in
-    its periodic ripple, of zero mean at 90 deg. Over each half-cycle, with phi the angle
-    since the conducting pair fired, L di/dt = V_peak sin(alpha0 + phi) - R i gives
-    i = c ((a sin(theta) - cos(theta)) / (1 + a^2) + A exp(-a phi)), theta = alpha0 + phi,
-    c = V_peak / (omega La), a = R / (omega La), A making i repeat every half-cycle.
-    The other converters start without current.
+    The circulating-current converter is already running: at rest both bridges fire
+    at 90 deg (zero command; firing limits symmetric about 90 deg), their mean is
+    zero and no load current flows, while the circulating current s = i_P + i_N
+    swings between 0 and 2 V_peak / (omega L_c): with both bridges conducting,
+    L_c ds/dt = v_P - v_N = 2 h v_line from each firing at psi = 90 deg, so
+    s = -2 V_peak cos(phi) / (omega L_c), phi the line angle since the last
+    half-cycle's start at which both fired (phi in [pi/2, 3 pi/2]). With firing limits
+    not symmetric about 90 deg it starts blocked, without current, as the other
+    converters do.
     """
     x = np.zeros(N_STATES)
     mode = np.zeros(N_MODES, dtype=np.int64)
     mode[M_BANK] = 1
     mode[M_PAIR] = 1
+    mode[M_PAIR_N] = -1
     mode[M_FRIC] = FRIC_FREE if p[P_FS] == 0.0 and p[P_FC] == 0.0 else FRIC_STUCK
     mode[M_HALF] = int(math.floor(opts[O_PHASE] / math.pi))
-    if opts[O_CCM] != 0.0 and opts[O_IDEAL] == 0.0:
-        alpha0 = math.acos(firing_level(0.0, 1, p))
+    if opts[O_CCM] != 0.0 and opts[O_IDEAL] == 0.0 and firing_level(0.0, 1, p) == 0.0:
         psi = opts[O_PHASE] - mode[M_HALF] * math.pi  # angle since the line's zero crossing
         h = 1 if mode[M_HALF] % 2 == 0 else -1
-        fired = psi >= alpha0  # this half-cycle's pair has fired
-        phi = psi - alpha0 if fired else psi + math.pi - alpha0
-        omega_la = 2.0 * math.pi * p[P_FLINE] * p[P_LA]
-        a, c = p[P_R] / omega_la, p[P_VLINE] / omega_la
-
-        def forced(theta: float) -> float:
-            return (a * math.sin(theta) - math.cos(theta)) / (1.0 + a * a)
-
-        decay = 2.0 * forced(alpha0) / math.expm1(-a * math.pi)  # i(pi) = i(0)
-        x[X_I] = c * (forced(alpha0 + phi) + decay * math.exp(-a * phi))
-        mode[M_COND] = 1
+        fired = psi >= 0.5 * math.pi  # this half-cycle's pairs have fired
+        phi = psi if fired else psi + math.pi
+        x[X_S] = -2.0 * p[P_VLINE] * math.cos(phi) / (2.0 * math.pi * p[P_FLINE] * p[P_LC])
+        x[X_S] = max(x[X_S], 0.0)
         mode[M_PAIR] = h if fired else -h
-        mode[M_FIRED] = mode[M_ARMED] = int(fired)
+        mode[M_PAIR_N] = -mode[M_PAIR]
+        mode[M_COND] = mode[M_COND_N] = int(x[X_S] > 0.0)
+        mode[M_FIRED] = mode[M_ARMED] = mode[M_FIRED_N] = mode[M_ARMED_N] = int(fired)
     return x, mode

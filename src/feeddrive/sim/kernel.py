@@ -6,10 +6,21 @@ Between events the drive is smooth, so classic RK4 with a step of at most
 - time events (input breakpoints, output instants, line half-cycle ends) end
   a step;
 - state events (SCR firing, current extinction, turn-on of an armed pair,
-  the slide stopping or breaking away) are detected by a sign change of their
-  event function over a step and located by the Illinois method on the step
-  length, to ``EVENT_TOL`` seconds; the step is then taken to the event and the
-  mode changed (:func:`feeddrive.sim.equations.apply_event`).
+  the slide stopping or breaking away) are found inside each step, then
+  located by the Illinois method on the step length, to ``EVENT_TOL``
+  seconds; the step is then taken to the event and the mode changed
+  (:func:`feeddrive.sim.equations.apply_event`).
+
+Finding an event does not rely on the sign of its function at the step ends: a
+function can dip below zero and rise again within a step (the firing condition
+can, for a few microseconds, after an extinction). Each step bounds every event
+function from below: with g_0, g_1 its values and D a bound on its rate over the
+step (twice the larger of the end slopes, plus their difference; the slopes by
+a forward difference along the state's derivative), g >= (g_0 + g_1 - D h) / 2
+on the step, so a step whose bound is positive holds no event. Where the bound
+is not positive, the step is bisected (the state at each point by an RK4 step
+from the step's start) and each half bounded again, left half first, down to
+``DIP_TOL``: the earliest point found with g <= 0 brackets the event.
 
 The integration is resumable: it starts from a given state and mode and
 leaves them as they are at the end, so a digital controller can drive it one
@@ -23,7 +34,9 @@ import numpy as np
 
 from feeddrive.sim.equations import (
     EV_BREAKAWAY,
-    EV_FIRE,
+    EV_LIM,
+    EV_SAT,
+    FIRING_EVENTS,
     N_EVENTS,
     N_STATES,
     O_IDEAL,
@@ -43,6 +56,10 @@ from feeddrive.sim.equations import (
 )
 
 EVENT_TOL = 1e-11  # [s]
+LEVEL_BELOW_ZERO = (EV_BREAKAWAY, EV_SAT, EV_LIM)  # also level-triggered, where g < 0
+DIP_TOL = 1e-9  # [s] shortest interval the search for a dip inside a step bisects
+SLOPE_DT = 1e-9  # [s] forward-difference interval of the event functions' slopes
+_DIP_EVALS = 64  # at most this many points per event and step
 
 #: columns of the kernel's output array, in order
 OUTPUT_COLUMNS = ("vrv", "fl", "x_p", "v_p", "theta_m", "omega_m", "i_a", "v_a", "v_c")
@@ -52,8 +69,8 @@ _jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 
 @_jit
 def _rk4(t, x, h, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, out):
+    """One RK4 step of length h from (t, x); ``k1`` holds the derivative at (t, x)."""
     n = x.size
-    rhs(t, x, mode, p, opts, u0, u1, k1)
     for j in range(n):
         xt[j] = x[j] + 0.5 * h * k1[j]
     rhs(t + 0.5 * h, xt, mode, p, opts, u0, u1, k2)
@@ -105,14 +122,18 @@ def _as_tuples(ua0, ua1):
 
 
 @_jit
-def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
+def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g, log, logged):
     """Apply every event that happens at ``t``; returns how many.
 
+    Each applied event is written to ``log`` as a row (t, event index), from row
+    ``logged``, while rows remain.
+
     An event happens when its function fell from > 0 (``g_before``) to <= 0.
-    Two are level-triggered: SCR firing (a bank whose firing point has passed
-    fires as soon as it may, after a mode change or a jump of the command) and
+    Some are level-triggered: SCR firing (a bank whose firing point has passed
+    fires as soon as it may, after a mode change or a jump of the command),
     breakaway (a stuck slide pushed beyond the static friction moves, even by
-    a load that was there from the start). After
+    a load that was there from the start) and the limits' edges (a command
+    beyond its limit from the start). After
     each change of mode the event functions are evaluated again, so an event
     is applied only if it still happens in the new mode. ``g`` is left at the
     new mode's values.
@@ -126,9 +147,12 @@ def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
         for j in range(N_EVENTS):
             if applied[j]:
                 continue
-            level = j == EV_FIRE or (j == EV_BREAKAWAY and g[j] < 0.0)
+            level = j in FIRING_EVENTS or (j in LEVEL_BELOW_ZERO and g[j] < 0.0)
             if g[j] <= 0.0 and (level or g_before[j] > 0.0):
                 apply_event(j, t, x, mode, p, opts, u0, u1)
+                if logged + count < log.shape[0]:
+                    log[logged + count, 0] = t
+                    log[logged + count, 1] = j
                 applied[j] = True
                 count += 1
                 events(t, x, mode, p, opts, u0, u1, g)
@@ -138,22 +162,113 @@ def apply_crossings(t, x, mode, p, opts, u0, u1, g_before, g):
 
 
 @_jit
+def _probe(t, x, mode, p, opts, u0, u1, k, g, d, xt, ge):
+    """Derivative of the state into ``k``, event functions into ``g``, their slopes into ``d``."""
+    rhs(t, x, mode, p, opts, u0, u1, k)
+    events(t, x, mode, p, opts, u0, u1, g)
+    for j in range(x.size):
+        xt[j] = x[j] + SLOPE_DT * k[j]
+    events(t + SLOPE_DT, xt, mode, p, opts, u0, u1, ge)
+    for j in range(g.size):
+        d[j] = (ge[j] - g[j]) / SLOPE_DT
+
+
+@_jit
+def _g_at(j, t, x, tc, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge):
+    """Event function j at t + tc, the state by one RK4 step from (t, x)."""
+    _rk4(t, x, tc, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe)
+    events(t + tc, xe, mode, p, opts, u0, u1, ge)
+    return ge[j]
+
+
+@_jit
+def _dip(j, t, x, h, g0, g1, d0, d1, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge):
+    """Earliest point tc in (0, h) found with g_j(t + tc) <= 0 when g_j > 0 at both ends
+    (-1.0 if the lower bound proves there is none, or none is found to ``DIP_TOL``)."""
+    rate = 2.0 * max(abs(d0), abs(d1)) + abs(d1 - d0)
+    if not rate * h >= g0 + g1:  # also when a slope is NaN: the bound cannot be formed
+        return -1.0
+    stack = np.empty((64, 4))
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = 0.0, g0, h, g1
+    top = 1
+    evals = 0
+    while top > 0 and evals < _DIP_EVALS:
+        top -= 1
+        a, ga, b, gb = stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3]
+        if ga + gb > rate * (b - a) or b - a < DIP_TOL or top + 2 > stack.shape[0]:
+            continue
+        m = 0.5 * (a + b)
+        gm = _g_at(j, t, x, m, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge)
+        evals += 1
+        if gm <= 0.0:
+            return m
+        stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3] = m, gm, b, gb
+        stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2], stack[top + 1, 3] = a, ga, m, gm
+        top += 2
+    return -1.0
+
+
+@_jit
+def _locate(j, t, x, ta, ga, tb_, gb, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge):
+    """Illinois method: the crossing of g_j in (ta, tb_] to ``EVENT_TOL`` (g(ta) > 0 >= g(tb_))."""
+    side = 0
+    for _ in range(100):
+        if tb_ - ta <= EVENT_TOL:
+            break
+        tc = tb_ - gb * (tb_ - ta) / (gb - ga)
+        if not (ta < tc < tb_):
+            tc = 0.5 * (ta + tb_)
+        gc = _g_at(j, t, x, tc, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge)
+        if gc <= 0.0:
+            tb_, gb = tc, gc
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        else:
+            ta, ga = tc, gc
+            if side == 1:
+                gb *= 0.5
+            side = 1
+    return tb_
+
+
+@_jit
 def integrate(
-    x, mode, p, opts, t0, t_out, breaks, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, h_max, out
+    x,
+    mode,
+    p,
+    opts,
+    t0,
+    t_out,
+    breaks,
+    tb0,
+    vb0,
+    tl0,
+    tb1,
+    vb1,
+    tl1,
+    tb2,
+    vb2,
+    tl2,
+    h_max,
+    out,
+    log,
 ):
     """Integrate from ``t0`` through every time in ``t_out``, writing outputs into ``out``.
 
     ``x`` and ``mode`` are updated in place to the state at ``t_out[-1]``. ``p`` and
     ``opts`` are tuples (``tuple(DriveParams.to_array())``): passed by value, they
     cost no reference counting in the hot loop.
-    ``breaks`` is the sorted array of all input breakpoint times. Returns the
-    number of steps taken and the number of state events located.
+    ``breaks`` is the sorted array of all input breakpoint times. The state events
+    applied are written to ``log`` (rows: time [s], event index) while it has rows.
+    Returns the number of steps taken and the number of state events applied.
     """
     n = x.size
     k1 = np.empty(n)
     k2 = np.empty(n)
     k3 = np.empty(n)
     k4 = np.empty(n)
+    kn = np.empty(n)
     xt = np.empty(n)
     xn = np.empty(n)
     xe = np.empty(n)
@@ -161,6 +276,8 @@ def integrate(
     ua1 = np.zeros(3)
     g0 = np.empty(N_EVENTS)
     g1 = np.empty(N_EVENTS)
+    d0 = np.empty(N_EVENTS)
+    d1 = np.empty(N_EVENTS)
     ge = np.empty(N_EVENTS)
     scr = opts[O_IDEAL] == 0.0
 
@@ -171,8 +288,8 @@ def integrate(
     events(t, x, mode, p, opts, u0, u1, g0)
     set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, ua0, ua1)
     u0, u1 = _as_tuples(ua0, ua1)
-    n_events = apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
-    events(t, x, mode, p, opts, u0, u1, g0)
+    n_events = apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1, log, 0)
+    _probe(t, x, mode, p, opts, u0, u1, k1, g0, d0, xt, ge)
     ib = np.searchsorted(breaks, t, side="right")
     steps = 0
     for io in range(t_out.size):
@@ -191,35 +308,32 @@ def integrate(
                 h = h_max
                 at_time_event = False
             _rk4(t, x, h, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xn)
-            events(t + h, xn, mode, p, opts, u0, u1, g1)
+            _probe(t + h, xn, mode, p, opts, u0, u1, kn, g1, d1, xt, ge)
             steps += 1
             # earliest state event in the step, if any
             tau_best = h + 1.0
             for j in range(N_EVENTS):
-                if g0[j] > 0.0 and g1[j] <= 0.0:
-                    ta, ga, tb_, gb = 0.0, g0[j], h, g1[j]
-                    side = 0
-                    for _ in range(100):
-                        if tb_ - ta <= EVENT_TOL:
-                            break
-                        tc = tb_ - gb * (tb_ - ta) / (gb - ga)
-                        if not (ta < tc < tb_):
-                            tc = 0.5 * (ta + tb_)
-                        _rk4(t, x, tc, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe)
-                        events(t + tc, xe, mode, p, opts, u0, u1, ge)
-                        gc = ge[j]
-                        if gc <= 0.0:
-                            tb_, gb = tc, gc
-                            if side == -1:
-                                ga *= 0.5
-                            side = -1
-                        else:
-                            ta, ga = tc, gc
-                            if side == 1:
-                                gb *= 0.5
-                            side = 1
-                    if tb_ < tau_best:
-                        tau_best = tb_
+                if not g0[j] > 0.0:  # NaN (inactive) or already at or below zero
+                    continue
+                tb_ = -1.0
+                if g1[j] <= 0.0:
+                    tb_ = _locate(
+                        j, t, x, 0.0, g0[j], h, g1[j], mode, p, opts, u0, u1,
+                        k1, k2, k3, k4, xt, xe, ge,
+                    )  # fmt: skip
+                elif g1[j] > 0.0:
+                    tz = _dip(
+                        j, t, x, h, g0[j], g1[j], d0[j], d1[j], mode, p, opts, u0, u1,
+                        k1, k2, k3, k4, xt, xe, ge,
+                    )  # fmt: skip
+                    if tz > 0.0:
+                        gz = _g_at(j, t, x, tz, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge)
+                        tb_ = _locate(
+                            j, t, x, 0.0, g0[j], tz, gz, mode, p, opts, u0, u1,
+                            k1, k2, k3, k4, xt, xe, ge,
+                        )  # fmt: skip
+                if 0.0 <= tb_ < tau_best:
+                    tau_best = tb_
             if tau_best <= h:
                 if tau_best < h:
                     _rk4(t, x, tau_best, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xn)
@@ -229,7 +343,7 @@ def integrate(
                     t = t + h
                 for j in range(n):
                     x[j] = xn[j]
-                n_events += apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
+                n_events += apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1, log, n_events)
             else:
                 for j in range(n):
                     x[j] = xn[j]
@@ -237,6 +351,9 @@ def integrate(
                 if not at_time_event:
                     for j in range(N_EVENTS):
                         g0[j] = g1[j]
+                        d0[j] = d1[j]
+                    for j in range(n):
+                        k1[j] = kn[j]
                     continue
             if at_time_event and t >= t_next:
                 t = t_next
@@ -247,8 +364,8 @@ def integrate(
                     ib += 1
                 set_inputs(t, tb0, vb0, tl0, tb1, vb1, tl1, tb2, vb2, tl2, ua0, ua1)
                 u0, u1 = _as_tuples(ua0, ua1)
-                n_events += apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1)
-            events(t, x, mode, p, opts, u0, u1, g0)
+                n_events += apply_crossings(t, x, mode, p, opts, u0, u1, g0, g1, log, n_events)
+            _probe(t, x, mode, p, opts, u0, u1, k1, g0, d0, xt, ge)
         out[io, 0] = reference_voltage(t, x, p, opts, u0, u1)
         out[io, 1] = u0[1] + u1[1] * t
         out[io, 2] = x[X_XP]

@@ -39,8 +39,11 @@ class DriveParams:
         ``alpha_max`` firing-angle limits [rad] (the voltage limit);
         ``bank_deadband`` control voltage below which neither bank fires when
         no current flows [V]; ``current_limit`` [A] and ``current_limit_gain``
-        [V/A]: beyond the limit the control voltage is folded back by that gain;
-        ``scr_delay`` mean dead time of the linear equivalent [s].
+        [V/A]: beyond the limit the control voltage (already clamped to
+        +/-``v_ref``) is folded back by that gain; ``reactor_inductance`` the
+        circulating-current reactor in series with each bridge of the
+        circulating-current converter (``amplifier="ccm"``) [H]; ``scr_delay``
+        mean dead time of the linear equivalent [s].
     Motor (permanent-magnet DC)
         ``R`` armature resistance [ohm]; ``La`` armature circuit inductance,
         smoothing choke included [H]; ``Kt`` torque constant [N m/A]; ``Kb``
@@ -68,7 +71,8 @@ class DriveParams:
     alpha_max: float = math.radians(175.0)
     bank_deadband: float = 0.02
     current_limit: float = 250.0
-    current_limit_gain: float = 1.0
+    current_limit_gain: float = 5.0
+    reactor_inductance: float = 0.02
     scr_delay: float = 1.0 / (4 * 60.0)
     # Motor
     R: float = 0.5
@@ -102,6 +106,7 @@ class DriveParams:
             "line_frequency",
             "v_ref",
             "current_limit",
+            "reactor_inductance",
             "scr_delay",
             "R",
             "La",

@@ -66,6 +66,10 @@ class SimRecord:
         The drive that produced the record.
     experiment : dict
         How it was run: line phase, amplifier, position loop, signals.
+    events : ndarray
+        The state events applied, one row each: time [s] and the event's index in
+        :data:`feeddrive.sim.equations.EVENT_NAMES` (firing, extinction, turn-on of
+        each bridge; the slide stopping and breaking away).
     """
 
     t: np.ndarray
@@ -73,6 +77,7 @@ class SimRecord:
     dt: float
     params: DriveParams
     experiment: dict[str, Any] = field(default_factory=dict)
+    events: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     @property
     def units(self) -> dict[str, str]:

@@ -32,8 +32,10 @@ from feeddrive.sim.kernel import set_inputs as _kernel_set_inputs
 
 __all__ = ["reference_simulate"]
 
-#: absolute tolerances of the states (i, theta, omega, x_p, v_p, z1, z2)
-ATOL = np.array([1e-9, 1e-12, 1e-10, 1e-15, 1e-13, 1e-12, 1e-12])
+NO_LOG = np.empty((0, 2))
+
+#: absolute tolerances of the states (i, theta, omega, x_p, v_p, z1, z2, s)
+ATOL = np.array([1e-9, 1e-12, 1e-10, 1e-15, 1e-13, 1e-12, 1e-12, 1e-9])
 
 
 def reference_simulate(
@@ -79,7 +81,7 @@ def reference_simulate(
     set_inputs(0.0, left=True)
     events(0.0, x, mode, p, opts, *u, g0)
     set_inputs(0.0)
-    apply_crossings(0.0, x, mode, p, opts, *u, g0, g1)
+    apply_crossings(0.0, x, mode, p, opts, *u, g0, g1, NO_LOG, 0)
 
     def f(t: float, y: np.ndarray) -> np.ndarray:
         dy = np.empty(N_STATES)
@@ -140,12 +142,12 @@ def reference_simulate(
         if hit is not None:
             apply_event(hit, t, x, mode, p, opts, *u)
             # a firing point already passed fires at once (level-triggered, as in the kernel)
-            apply_crossings(t, x, mode, p, opts, *u, np.full(N_EVENTS, np.nan), g1)
+            apply_crossings(t, x, mode, p, opts, *u, np.full(N_EVENTS, np.nan), g1, NO_LOG, 0)
             continue
         # time event
         events(t, x, mode, p, opts, *u, g0)
         if scr and t >= half_cycle_end(mode, p, opts) - 1e-15:
             start_half_cycle(mode)
         set_inputs(t)
-        apply_crossings(t, x, mode, p, opts, *u, g0, g1)
+        apply_crossings(t, x, mode, p, opts, *u, g0, g1, NO_LOG, 0)
     return {"t": t_out, "x_p": out[:, 0], "v_p": out[:, 1], "theta_m": out[:, 2], "i_a": out[:, 3]}

@@ -126,6 +126,7 @@ def simulate_sampled(
     fl_args = (fl_sig.t, fl_sig.v, float(fl_sig.tail_slope))
     out = np.empty((n, len(OUTPUT_COLUMNS)))
     row = np.empty((1, len(OUTPUT_COLUMNS)))
+    no_log = np.empty((0, 2))
     A, B, C, D = (np.asarray(m, dtype=float) for m in ct.ssdata(controller))
     xc = np.zeros(A.shape[0])
     u = np.zeros(n)
@@ -150,6 +151,7 @@ def simulate_sampled(
             *zero,
             drive.h_max,
             row,
+            no_log,
         )
         out[k] = row[0]
         e = np.array([r[k], v_r[k], a_r[k], row[0, 2]])
