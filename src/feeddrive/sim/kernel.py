@@ -59,6 +59,7 @@ EVENT_TOL = 1e-11  # [s]
 LEVEL_BELOW_ZERO = (EV_BREAKAWAY, EV_SAT, EV_LIM)  # also level-triggered, where g < 0
 DIP_TOL = 1e-9  # [s] shortest interval the search for a dip inside a step bisects
 SLOPE_DT = 1e-9  # [s] forward-difference interval of the event functions' slopes
+ZERO_SCAN = 16  # points per step scanned for a function a mode change has set to zero
 _DIP_EVALS = 64  # at most this many points per event and step
 
 #: columns of the kernel's output array, in order
@@ -182,14 +183,14 @@ def _g_at(j, t, x, tc, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge):
 
 
 @_jit
-def _dip(j, t, x, h, g0, g1, d0, d1, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge):
-    """Earliest point tc in (0, h) found with g_j(t + tc) <= 0 when g_j > 0 at both ends
+def _dip(j, t, x, a0, g0, h, g1, d0, d1, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge):
+    """Earliest point tc in (a0, h) found with g_j(t + tc) <= 0 when g_j > 0 at both ends
     (-1.0 if the lower bound proves there is none, or none is found to ``DIP_TOL``)."""
     rate = 2.0 * max(abs(d0), abs(d1)) + abs(d1 - d0)
-    if not rate * h >= g0 + g1:  # also when a slope is NaN: the bound cannot be formed
+    if not rate * (h - a0) >= g0 + g1:  # also when a slope is NaN: no bound can be formed
         return -1.0
     stack = np.empty((64, 4))
-    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = 0.0, g0, h, g1
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = a0, g0, h, g1
     top = 1
     evals = 0
     while top > 0 and evals < _DIP_EVALS:
@@ -313,23 +314,46 @@ def integrate(
             # earliest state event in the step, if any
             tau_best = h + 1.0
             for j in range(N_EVENTS):
-                if not g0[j] > 0.0:  # NaN (inactive) or already at or below zero
+                a0, ga = 0.0, g0[j]
+                if ga == 0.0 and d0[j] > 0.0:
+                    # a function a mode change has just set to zero (a slide that has just
+                    # reversed), rising: scan the step at ZERO_SCAN points for its return
+                    for q in range(1, ZERO_SCAN + 1):
+                        tq = h * q / ZERO_SCAN
+                        gq = _g_at(j, t, x, tq, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge)
+                        if gq <= 0.0 and ga > 0.0:
+                            g1q = gq
+                            break
+                        if gq > 0.0:
+                            a0, ga = tq, gq
+                    else:
+                        continue
+                    if a0 >= h:
+                        continue
+                    tb_ = _locate(
+                        j, t, x, a0, ga, tq, g1q, mode, p, opts, u0, u1,
+                        k1, k2, k3, k4, xt, xe, ge,
+                    )  # fmt: skip
+                    if tb_ < tau_best:
+                        tau_best = tb_
+                    continue
+                if not ga > 0.0:  # NaN (inactive) or already at or below zero
                     continue
                 tb_ = -1.0
                 if g1[j] <= 0.0:
                     tb_ = _locate(
-                        j, t, x, 0.0, g0[j], h, g1[j], mode, p, opts, u0, u1,
+                        j, t, x, a0, ga, h, g1[j], mode, p, opts, u0, u1,
                         k1, k2, k3, k4, xt, xe, ge,
                     )  # fmt: skip
                 elif g1[j] > 0.0:
                     tz = _dip(
-                        j, t, x, h, g0[j], g1[j], d0[j], d1[j], mode, p, opts, u0, u1,
+                        j, t, x, a0, ga, h, g1[j], d0[j], d1[j], mode, p, opts, u0, u1,
                         k1, k2, k3, k4, xt, xe, ge,
                     )  # fmt: skip
                     if tz > 0.0:
                         gz = _g_at(j, t, x, tz, mode, p, opts, u0, u1, k1, k2, k3, k4, xt, xe, ge)
                         tb_ = _locate(
-                            j, t, x, 0.0, g0[j], tz, gz, mode, p, opts, u0, u1,
+                            j, t, x, a0, ga, tz, gz, mode, p, opts, u0, u1,
                             k1, k2, k3, k4, xt, xe, ge,
                         )  # fmt: skip
                 if 0.0 <= tb_ < tau_best:

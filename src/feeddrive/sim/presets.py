@@ -43,7 +43,9 @@ def paper_params() -> DriveParams:
     """The horizontal machining centre axis of the paper, calibrated to Tables 1 and 2.
 
     Simulate it with the circulating-current dual converter, ``amplifier="ccm"``
-    (:data:`PAPER_AMPLIFIER`; :meth:`FeedDrive.paper` does). Fixed from the paper:
+    (:data:`PAPER_AMPLIFIER`; :meth:`FeedDrive.paper` does): two bridges fired at
+    alpha_P + alpha_N = pi through reactors of ``reactor_inductance`` each. It misses
+    some of the table targets (``docs/simulator.md`` gives the figures). Fixed from the paper:
     the 60 Hz single-phase full-wave amplifier, the 4 ms sampling of its
     experiments, 2.65 m/min per volt (sets ``Ktac``), a ball-screw lead of
     12.7 mm (0.5 in). Fitted (differential evolution within the plausible ranges
@@ -53,23 +55,24 @@ def paper_params() -> DriveParams:
     Tables 1 and 2 and the pattern and size of its order tests.
     """
     p = DriveParams(
-        line_voltage=170.5,
-        R=0.69338,
-        La=0.0099475,
-        Kt=0.552,
-        Kb=0.552,
-        M1=0.026684 / (0.0127 / (2 * math.pi)) ** 2,  # J = 0.02668 kg m^2 at the motor
-        M2=726.77,
-        K=53890000.0,
-        c1=3275.2,
-        c2=3313.6,
-        Fc=368.67,
-        Fs=368.67,
-        Kv=137.47,
-        tau1=0.042261,
-        tau2=2.7189,
-        tau3=0.025095,
-        tau4=0.0047675,
+        line_voltage=184.11,
+        reactor_inductance=0.012086,
+        R=1.0533,
+        La=0.011081,
+        Kt=1.1352,
+        Kb=1.1352,
+        M1=0.028321 / (0.0127 / (2 * math.pi)) ** 2,  # J = 0.02832 kg m^2 at the motor
+        M2=622.04,
+        K=5.1141e+07,
+        c1=6303.7,
+        c2=5402,
+        Fc=70.678,
+        Fs=70.678,
+        Kv=86.682,
+        tau1=0.01964,
+        tau2=1.7143,
+        tau3=0.037929,
+        tau4=0.0024157,
     )
     return p.replace(Ktac=ktac_for_speed(p, PAPER_SPEED_PER_VOLT))
 
