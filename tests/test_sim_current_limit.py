@@ -40,8 +40,8 @@ def test_peak_current_within_1_1_times_the_limit_on_a_step(amplifier, limit):
             60.0,
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="measured 1.25: a firing commits each bridge's voltage until its next "
-                "firing, and in the half-cycle after the reversal the current runs ~15 A past "
+                reason="measured 1.13: a firing commits each bridge's voltage until its next "
+                "firing, and in the half-cycle after the reversal the current runs ~8 A past "
                 "the limit before either bridge can fire again",
             ),
         ),

@@ -35,8 +35,8 @@ def _linear_drive(paper):
 @pytest.mark.parametrize(
     "inputs, out",
     [
-        ({"vrv": 1.0}, "v_p"),
-        ({"vrv": 1.0}, "x_p"),
+        ({"vrv": 0.5}, "v_p"),  # 1 V would clamp V_c at v_ref at the step
+        ({"vrv": 0.5}, "x_p"),
         ({"fl": 10230.0}, "x_p"),
         ({"fl": 10230.0}, "omega_m"),
     ],
