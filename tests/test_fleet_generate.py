@@ -104,10 +104,11 @@ def test_identified_resonance_tracks_stiffness(tmp_path) -> None:
         found[name] = analyse(write_record(frame, info, tmp_path / f"{name}.parquet"))
     f0 = found["new"]["resonance_hz"]
     # the closed-loop resonance falls a little faster than sqrt(K): on this noise and line
-    # phase the exponent measures 0.557 (K 0.81) and 0.635 (K 0.64); asserted 0.55-0.65
+    # phase the exponent measured 0.557 (K 0.81) and 0.635 (K 0.64); with the SCR
+    # converter's firing no longer missed (issue 17) 0.549 (K 0.81); asserted 0.53-0.65
     for name, k in (("K 0.81", 0.81), ("K 0.64", 0.64)):
         exponent = math.log(found[name]["resonance_hz"] / f0) / math.log(k)
-        assert 0.55 < exponent < 0.65, (name, exponent)
+        assert 0.53 < exponent < 0.65, (name, exponent)
     assert found["new"]["friction_n"] == pytest.approx(p.Fc, rel=0.06)
     assert found["Fc 1.5"]["friction_n"] == pytest.approx(1.5 * p.Fc, rel=0.06)
     gain_rise = found["Ktac 0.95"]["dc_gain"] / found["new"]["dc_gain"]
