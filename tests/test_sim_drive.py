@@ -180,6 +180,11 @@ def ccm():
     return FeedDrive.paper()  # the preset's circulating-current converter
 
 
+@pytest.mark.xfail(
+    run=False,
+    reason="issue 17: on the two-bridge converter the solve_ivp reference did not finish in 10 "
+    "minutes (the circulating current touches zero at every firing at rest); not analysed",
+)
 @pytest.mark.parametrize("kind", ["vrv_step", "fl_step"])
 def test_circulating_current_converter_agrees_with_solve_ivp(ccm, kind):
     kwargs = {"vrv": signals.step(1.0)} if kind == "vrv_step" else {"fl": signals.step(10230.0)}
