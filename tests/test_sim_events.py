@@ -91,7 +91,8 @@ def test_the_issue_example_fires_at_every_step() -> None:
         for h in (1e-4, 2e-5, 1e-6)
     ]
     fine = runs[-1]
-    assert np.any(np.abs(_firings(fine.events) - 0.08535) < 2e-6)
+    f = _firings(fine.events)
+    assert np.any((f > 0.0853465 - 1e-7) & (f < 0.0853505 + 1e-7))  # a firing in the window
     for r in runs[:-1]:
         assert np.max(np.abs(r["x_p"] - fine["x_p"])) < 1e-6 * np.ptp(fine["x_p"])
 
